@@ -1,0 +1,312 @@
+"""The ``foamgeo`` command line.
+
+Errors a user can fix (a bad scene, bad input, an unreachable scheduler) print one message
+and exit with status 2, without a traceback. Run ``foamgeo COMMAND --help`` for examples.
+"""
+
+from __future__ import annotations
+
+import functools
+import sys
+import tomllib
+from pathlib import Path
+from typing import Annotated, Literal
+
+import typer
+
+from .errors import PipelineError, SceneError
+
+app = typer.Typer(
+    name="foamgeo",
+    help="Foam microstructures to simulation models, through a cached pipeline of stages.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+)
+cache_app = typer.Typer(help="Look at or empty the artefact cache.", no_args_is_help=True,
+                        rich_markup_mode=None)
+app.add_typer(cache_app, name="cache")
+
+ExecutorKind = Literal["local", "dask"]
+
+SceneArg = Annotated[str, typer.Argument(help="Scene file (TOML), or the name of a bundled scene.")]
+OutOpt = Annotated[Path | None, typer.Option("--out", help="Output folder [default: out/<scene name>].")]
+CacheOpt = Annotated[
+    Path | None,
+    typer.Option("--cache", help="Cache folder [default: $FOAMGEO_CACHE or .foamcache].",
+                 envvar="FOAMGEO_CACHE"),
+]
+ForceOpt = Annotated[
+    list[str] | None, typer.Option("--force", help="Rebuild this stage and those after it (repeatable).")
+]
+UntilOpt = Annotated[str | None, typer.Option("--until", help="Stop after this stage.")]
+ExecOpt = Annotated[
+    str, typer.Option("--executor", help="local, or dask (an in-process cluster unless --scheduler).")
+]
+SchedOpt = Annotated[str | None, typer.Option("--scheduler", help="Address of a dask scheduler, tcp://HOST:PORT.")]
+
+
+def _console():
+    from rich.console import Console
+
+    return Console(stderr=True)
+
+
+def user_errors(func):
+    """Print PipelineErrors as a message and exit 2; Ctrl-C exits 130 with a note."""
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        try:
+            return func(*args, **kwargs)
+        except PipelineError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            raise typer.Exit(2) from None
+        except KeyboardInterrupt:
+            print("interrupted: the cache keeps only complete artefacts", file=sys.stderr)
+            raise typer.Exit(130) from None
+
+    return wrapper
+
+
+def _cache(path: Path | None):
+    from .cache import Cache, default_cache_dir
+
+    return Cache(path or default_cache_dir())
+
+
+def _executor(kind: str, scheduler: str | None, console):
+    from .executors import make_executor
+
+    return make_executor(kind, scheduler=scheduler, console=console)  # type: ignore[arg-type]
+
+
+def _print_stage(console):
+    def on_done(rec) -> None:
+        if rec.status != "cached":
+            console.print(f"  {rec.name:<16} {rec.status:<8} {rec.seconds:8.2f} s")
+        if rec.note:
+            console.print(f"  [yellow]{rec.name}: {rec.note}; rebuilt[/yellow]")
+
+    return on_done
+
+
+def _table(records, title: str):
+    from rich.table import Table
+
+    table = Table(title=title, title_justify="left")
+    table.add_column("stage")
+    table.add_column("status")
+    table.add_column("seconds", justify="right")
+    table.add_column("key")
+    for r in records:
+        style = {"cached": "dim", "rebuilt": "yellow"}.get(r.status, "")
+        table.add_row(r.name, r.status, f"{r.seconds:.2f}", r.key[:12], style=style)
+    return table
+
+
+@app.command()
+@user_errors
+def run(
+    scene: SceneArg,
+    out: OutOpt = None,
+    cache: CacheOpt = None,
+    force: ForceOpt = None,
+    until: UntilOpt = None,
+    executor: ExecOpt = "local",
+    scheduler: SchedOpt = None,
+) -> None:
+    """Run the stages a scene needs, reusing cached artefacts.
+
+    Writes OUT/summary.json (the figures asked for), OUT/run.json (what ran, seconds),
+    OUT/scene.resolved.json and each stage's files under OUT/<stage>/.
+
+    Examples:
+
+      foamgeo run demo
+
+      foamgeo run my-foam.toml --out results/foam --force morphology
+
+      foamgeo run my-foam.toml --executor dask --scheduler tcp://10.0.0.5:8786
+    """
+    from .run import run_scene
+    from .scene import load_scene
+
+    console = _console()
+    sc = load_scene(scene)
+    out_dir = out or Path("out") / sc.name
+    result = run_scene(
+        sc, cache=_cache(cache), out=out_dir, force=force or (), until=until,
+        executor=_executor(executor, scheduler, console), on_done=_print_stage(console),
+    )
+    console.print(_table(result.records, f"scene {sc.name}"))
+    console.print(f"outputs in {out_dir}/ (summary: {out_dir / 'summary.json'})")
+
+
+@app.command()
+@user_errors
+def stages(scene: SceneArg, cache: CacheOpt = None, until: UntilOpt = None) -> None:
+    """Show the plan of a scene: which stages it needs and which are cached.
+
+    Nothing runs; checksums of cached entries are verified.
+
+    Example:
+
+      foamgeo stages demo
+    """
+    from rich.table import Table
+
+    from .graph import plan
+    from .scene import load_scene
+
+    sc = load_scene(scene)
+    c = _cache(cache)
+    table = Table(title=f"plan of {sc.name}", title_justify="left")
+    for col in ("stage", "version", "inputs", "status", "key"):
+        table.add_column(col)
+    for p in plan(sc, until=until):
+        status, reason = c.status(p.name, p.key)
+        table.add_row(p.name, str(p.stage.version), ", ".join(n for n, _ in p.inputs) or "-",
+                      status if not reason else f"{status}: {reason}", p.key[:12])
+    _console().print(table)
+
+
+def _parse_vary(items: list[str]) -> dict[str, list]:
+    vary = {}
+    for item in items:
+        field, sep, values = item.partition("=")
+        if not sep or not field.strip():
+            raise SceneError("--vary", [("--vary", item, "expected TABLE.KEY=[V1, V2, ...]")])
+        try:
+            parsed = tomllib.loads(f"v = {values}")["v"]
+        except tomllib.TOMLDecodeError as exc:
+            raise SceneError("--vary", [(field, values, f"not a TOML list of values ({exc})")]) from None
+        if not isinstance(parsed, list) or not parsed:
+            raise SceneError("--vary", [(field, values, "expected a non-empty TOML list, e.g. [20, 40]")])
+        vary[field.strip()] = parsed
+    return vary
+
+
+@app.command()
+@user_errors
+def sweep(
+    scene: SceneArg,
+    vary: Annotated[list[str], typer.Option(
+        "--vary", help="TABLE.KEY=[V1, V2, ...] as TOML (repeatable: all combinations).")],
+    out: OutOpt = None,
+    cache: CacheOpt = None,
+    force: ForceOpt = None,
+    executor: ExecOpt = "dask",
+    scheduler: SchedOpt = None,
+) -> None:
+    """Run variants of a scene (every combination of the --vary values) at once.
+
+    Stages the variants share run once. Each variant writes OUT/vNNN/; OUT/sweep.csv and
+    OUT/sweep.json put the varied values beside the figures. Runs on dask by default
+    (an in-process cluster, or --scheduler); keys and results match --executor local.
+
+    Examples:
+
+      foamgeo sweep demo --vary 'lattice.ppi=[20, 30, 40]'
+
+      foamgeo sweep demo --vary 'lattice.kind=["kelvin", "weaire_phelan"]'
+        --vary 'lattice.cells=[[2,2,2],[3,3,3]]'
+    """
+    from .run import grid, run_sweep
+    from .scene import load_scene
+
+    console = _console()
+    sc = load_scene(scene)
+    variants = grid(_parse_vary(vary))
+    out_dir = out or Path("out") / f"{sc.name}-sweep"
+    console.print(f"{len(variants)} variants of {sc.name}")
+    results = run_sweep(
+        sc, variants, cache=_cache(cache), out=out_dir, force=force or (),
+        executor=_executor(executor, scheduler, console), on_done=_print_stage(console),
+    )
+    ran = {(r.name, r.key): r for res in results for r in res.records}
+    console.print(_table(list(ran.values()), f"sweep of {sc.name}: {len(ran)} unique stages"))
+    console.print(f"outputs in {out_dir}/ (table: {out_dir / 'sweep.csv'})")
+
+
+@app.command()
+@user_errors
+def demo(out: OutOpt = None, cache: CacheOpt = None) -> None:
+    """Run the bundled demo scene and print where its outputs are.
+
+    Example:
+
+      foamgeo demo --out out/demo
+    """
+    run("demo", out=out, cache=cache, force=None, until=None, executor="local", scheduler=None)
+
+
+@app.command()
+def scenes() -> None:
+    """List the bundled scenes (usable by name wherever a scene file is expected).
+
+    Example:
+
+      foamgeo scenes
+    """
+    from .scene import SCENES_DIR, bundled_scenes
+
+    for name in bundled_scenes():
+        print(f"{name:<24} {SCENES_DIR / (name + '.toml')}")
+
+
+@cache_app.command("info")
+@user_errors
+def cache_info(cache: CacheOpt = None) -> None:
+    """Entries per stage, their size, and folders left by killed runs.
+
+    Example:
+
+      foamgeo cache info --cache .foamcache
+    """
+    from rich.table import Table
+
+    c = _cache(cache)
+    entries = c.entries()
+    table = Table(title=f"cache {c.root}", title_justify="left")
+    for col in ("stage", "entries", "MB"):
+        table.add_column(col, justify="right" if col != "stage" else "left")
+    by_stage: dict[str, list] = {}
+    for e in entries:
+        by_stage.setdefault(e.stage, []).append(e)
+    for stage, es in sorted(by_stage.items()):
+        table.add_row(stage, str(len(es)), f"{sum(e.bytes for e in es) / 1e6:.2f}")
+    console = _console()
+    console.print(table)
+    left = c.leftovers()
+    if left:
+        console.print(f"{len(left)} unfinished folder(s) from killed runs (never used; "
+                      "'foamgeo cache clear' removes them)")
+
+
+@cache_app.command("clear")
+@user_errors
+def cache_clear(
+    cache: CacheOpt = None,
+    stage: Annotated[str | None, typer.Option("--stage", help="Only this stage's entries.")] = None,
+) -> None:
+    """Remove cached artefacts (all, or one stage's).
+
+    Examples:
+
+      foamgeo cache clear
+
+      foamgeo cache clear --stage morphology
+    """
+    c = _cache(cache)
+    freed = c.clear(stage)
+    print(f"removed {freed / 1e6:.2f} MB from {c.root}" + (f" ({stage})" if stage else ""))
+
+
+def main() -> None:
+    app()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,124 @@
+"""Stages by name: what each one needs, its parameters, and its version.
+
+A stage is a pure module-level function ``stage(params, *inputs) -> Artefact``. It is
+registered with :func:`stage`, which records
+
+- ``name``: the scene-file section holding its parameters and the cache folder name;
+- ``version``: bump it whenever the stage's output for the same parameters changes. The
+  cache never looks at code, so a forgotten bump means stale results;
+- ``params``: a :class:`Params` model (unknown keys rejected, defaults filled);
+- ``inputs``: the stages whose artefacts it takes, in order; a tuple, or a function of
+  the scene when the choice depends on it (voxels from a lattice or from a scan).
+
+Stage modules import only light things at module level; heavy dependencies (gmsh,
+manifold3d, pyvista, dask) are imported inside the stage function, so that planning a
+scene never loads them.
+
+Example (a stage module)::
+
+    class StrutStatsParams(Params):
+        bins: int = 20
+
+    @stage("strut_stats", version=1, params=StrutStatsParams, inputs=("lattice",))
+    def strut_stats(params, lattice):
+        # its docstring's first line is what `foamgeo stages` shows
+        return Artefact(figures={"struts": len(lattice.arrays["struts"])})
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from pydantic import BaseModel, ConfigDict
+
+if TYPE_CHECKING:
+    from .scene import Scene
+
+__all__ = ["NOT_KEYED", "Params", "Stage", "all_stages", "get_stage", "stage"]
+
+
+class Params(BaseModel):
+    """Base of every stage's parameters: frozen, strict about unknown keys."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+
+class _NotKeyed:
+    """Marker in ``Annotated[...]`` for a field that must not change the cache key."""
+
+    def __repr__(self) -> str:
+        return "NOT_KEYED"
+
+
+#: Put in ``Annotated[int, NOT_KEYED]`` for fields such as thread counts.
+NOT_KEYED = _NotKeyed()
+
+
+@dataclass(frozen=True)
+class Stage:
+    name: str
+    version: int
+    params: type[Params]
+    inputs: tuple[str, ...] | Callable[[Scene], tuple[str, ...]]
+    func: Callable[..., Any]
+    description: str
+
+    def input_names(self, scene: Scene) -> tuple[str, ...]:
+        return tuple(self.inputs(scene) if callable(self.inputs) else self.inputs)
+
+    def keyed_params(self, params: Params) -> dict[str, Any]:
+        """Parameters as canonical JSON values, without the NOT_KEYED fields."""
+        skip = {
+            name
+            for name, info in type(params).model_fields.items()
+            if any(m is NOT_KEYED for m in info.metadata)
+        }
+        return params.model_dump(mode="json", exclude=skip)
+
+
+_REGISTRY: dict[str, Stage] = {}
+
+
+def stage(
+    name: str,
+    *,
+    version: int,
+    params: type[Params],
+    inputs: tuple[str, ...] | Callable[[Scene], tuple[str, ...]] = (),
+) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """Register a stage function under `name` (see the module docstring)."""
+    if not name.isidentifier() or name == "scene":
+        raise ValueError(f"stage name must be an identifier other than 'scene', got {name!r}")
+    if not isinstance(version, int) or version < 1:
+        raise ValueError(f"stage version must be a positive int, got {version!r}")
+
+    def register(func: Callable[..., Any]) -> Callable[..., Any]:
+        existing = _REGISTRY.get(name)
+        if existing is not None and existing.func.__qualname__ != func.__qualname__:
+            raise ValueError(f"stage {name!r} is already registered by {existing.func}")
+        doc = (func.__doc__ or "").strip().splitlines()
+        _REGISTRY[name] = Stage(name, version, params, inputs, func, doc[0] if doc else "")
+        return func
+
+    return register
+
+
+@functools.cache
+def _load_bundled_stages() -> None:
+    from . import stages  # noqa: F401  (registers the bundled stages on import)
+
+
+def all_stages() -> dict[str, Stage]:
+    """Every registered stage, the bundled ones included."""
+    _load_bundled_stages()
+    return dict(_REGISTRY)
+
+
+def get_stage(name: str) -> Stage:
+    stages = all_stages()
+    if name not in stages:
+        raise KeyError(name)
+    return stages[name]

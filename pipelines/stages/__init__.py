@@ -1,0 +1,7 @@
+"""The bundled stages. Importing this package registers them (see :mod:`pipelines.registry`).
+
+Each module holds one stage: its parameters model and its function. Module level imports
+stay light so that planning a scene loads nothing heavy.
+"""
+
+from . import lattice, morphology  # noqa: F401

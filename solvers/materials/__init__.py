@@ -1,0 +1,1 @@
+"""One constitutive library shared by MPM, SPH and FEM: EOS, strength, failure."""
