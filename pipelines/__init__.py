@@ -9,6 +9,7 @@ Example
 ['lattice', 'morphology']
 """
 
+from .artefact import Artefact
 from .cache import Cache
 from .errors import CorruptArtefact, PipelineError, SceneError, StageFailed
 from .executors import DaskExecutor, LocalExecutor
@@ -18,6 +19,7 @@ from .run import RunResult, grid, run_scene, run_sweep
 from .scene import Scene, load_scene, scene_from_dict
 
 __all__ = [
+    "Artefact",
     "Cache",
     "CorruptArtefact",
     "DaskExecutor",

@@ -47,10 +47,11 @@ ExecOpt = Annotated[
 SchedOpt = Annotated[str | None, typer.Option("--scheduler", help="Address of a dask scheduler, tcp://HOST:PORT.")]
 
 
-def _console():
+def _console(stderr: bool = True):
+    """Reports and progress go to stderr; what a command is asked for goes to stdout."""
     from rich.console import Console
 
-    return Console(stderr=True)
+    return Console(stderr=stderr)
 
 
 def user_errors(func):
@@ -87,7 +88,8 @@ def _print_stage(console):
         if rec.status != "cached":
             console.print(f"  {rec.name:<16} {rec.status:<8} {rec.seconds:8.2f} s")
         if rec.note:
-            console.print(f"  [yellow]{rec.name}: {rec.note}; rebuilt[/yellow]")
+            console.print(f"  {rec.name}: {rec.note}; rebuilt", style="yellow", soft_wrap=True,
+                          markup=False)
 
     return on_done
 
@@ -165,11 +167,17 @@ def stages(scene: SceneArg, cache: CacheOpt = None, until: UntilOpt = None) -> N
     table = Table(title=f"plan of {sc.name}", title_justify="left")
     for col in ("stage", "version", "inputs", "status", "key"):
         table.add_column(col)
+    problems = []
     for p in plan(sc, until=until):
         status, reason = c.status(p.name, p.key)
         table.add_row(p.name, str(p.stage.version), ", ".join(n for n, _ in p.inputs) or "-",
-                      status if not reason else f"{status}: {reason}", p.key[:12])
-    _console().print(table)
+                      status, p.key[:12])
+        if reason:
+            problems.append(f"{p.name}: {reason} (the next run rebuilds it)")
+    console = _console(stderr=False)
+    console.print(table)
+    for line in problems:
+        console.print(line, soft_wrap=True, markup=False)
 
 
 def _parse_vary(items: list[str]) -> dict[str, list]:
@@ -277,7 +285,7 @@ def cache_info(cache: CacheOpt = None) -> None:
         by_stage.setdefault(e.stage, []).append(e)
     for stage, es in sorted(by_stage.items()):
         table.add_row(stage, str(len(es)), f"{sum(e.bytes for e in es) / 1e6:.2f}")
-    console = _console()
+    console = _console(stderr=False)
     console.print(table)
     left = c.leftovers()
     if left:

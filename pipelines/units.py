@@ -62,11 +62,9 @@ def to_si(value: Any, unit: str) -> float:
     if not isinstance(value, str):
         raise ValueError(f"expected a number or a string with units of {unit}, got {value!r}")
     ureg = _registry()
-    import pint
-
     try:
         parsed = ureg.Quantity(value.strip())
-    except (pint.errors.PintError, ValueError, TypeError, AttributeError, SyntaxError) as exc:
+    except Exception as exc:  # pint's parser raises many kinds, AssertionError among them
         raise ValueError(f"cannot read {value!r} as a quantity in {unit} ({exc})") from None
     if not isinstance(parsed, ureg.Quantity):  # a bare number in a string, e.g. "3"
         return float(parsed)
