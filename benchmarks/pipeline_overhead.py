@@ -44,7 +44,7 @@ def main() -> None:
         figures["verify_gb_per_s"] = voxels.nbytes / 1e9 / figures["verify_s"]
         figures["load_mmap_unverified_s"] = seconds(
             lambda: cache.load("voxels", "0" * 32, verify=False), repeat=3)
-        del art, voxels
+        art = voxels = None  # free the 400 MB before the demo runs
 
         scene = load_scene("demo")
         figures["plan_demo_ms"] = 1e3 * seconds(lambda: plan(scene), repeat=5)

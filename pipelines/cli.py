@@ -143,7 +143,13 @@ def run(
         executor=_executor(executor, scheduler, console), on_done=_print_stage(console),
     )
     console.print(_table(result.records, f"scene {sc.name}"))
-    console.print(f"outputs in {out_dir}/ (summary: {out_dir / 'summary.json'})")
+    _print_outputs(console, out_dir)
+
+
+def _print_outputs(console, out_dir: Path) -> None:
+    console.print(f"outputs in {out_dir}/:")
+    for path in sorted(p for p in out_dir.rglob("*") if p.is_file() and not p.name.startswith(".")):
+        console.print(f"  {path}", markup=False, highlight=False)
 
 
 @app.command()

@@ -86,7 +86,8 @@ class DaskExecutor:
                 raise PipelineError(f"cannot reach the dask scheduler {self.scheduler!r}: {exc}") from None
         cluster = LocalCluster(
             processes=False, n_workers=self.n_workers,
-            threads_per_worker=self.threads_per_worker, dashboard_address=None,
+            threads_per_worker=self.threads_per_worker,
+            dashboard_address="127.0.0.1:0",  # any free local port
         )
         return Client(cluster), cluster
 
