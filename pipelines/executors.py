@@ -64,11 +64,14 @@ class DaskExecutor:
         ``LocalCluster`` is started for the run and closed after it.
     n_workers, threads_per_worker : int
         Size of that local cluster (threads default to the machine's cores).
+    connect_timeout : str
+        How long to wait for the scheduler, as dask reads durations ("10s").
     """
 
     def __init__(self, scheduler: str | None = None, *, n_workers: int = 1,
-                 threads_per_worker: int | None = None):
+                 threads_per_worker: int | None = None, connect_timeout: str = "10s"):
         self.scheduler = scheduler
+        self.connect_timeout = connect_timeout
         self.n_workers = n_workers
         self.threads_per_worker = threads_per_worker or os.cpu_count() or 1
 
@@ -81,8 +84,8 @@ class DaskExecutor:
             ) from None
         if self.scheduler:
             try:
-                return Client(self.scheduler, timeout="10s"), None
-            except OSError as exc:
+                return Client(self.scheduler, timeout=self.connect_timeout), None
+            except (OSError, TimeoutError, ValueError) as exc:
                 raise PipelineError(f"cannot reach the dask scheduler {self.scheduler!r}: {exc}") from None
         cluster = LocalCluster(
             processes=False, n_workers=self.n_workers,

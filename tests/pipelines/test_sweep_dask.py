@@ -29,3 +29,25 @@ def test_single_scene_on_dask_shares_the_local_cache(tmp_path):
     local = run_scene(scene, cache=tmp_path / "c")
     dask = run_scene(scene, cache=tmp_path / "c", executor=DaskExecutor())
     assert dask.summary == local.summary and {r.status for r in dask.records} == {"cached"}
+
+
+def test_sweep_on_a_scheduler_with_worker_processes_matches_local(tmp_path):
+    """Workers in other processes: parameters travel pickled, artefacts through the cache."""
+    from distributed import LocalCluster
+
+    scene = load_scene("demo")
+    variants = VARIANTS[:2]
+    local = run_sweep(scene, variants, cache=tmp_path / "local")
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address="127.0.0.1:0") as cluster:
+        remote = run_sweep(scene, variants, cache=tmp_path / "remote",
+                           executor=DaskExecutor(cluster.scheduler_address))
+    assert [r.summary for r in remote] == [r.summary for r in local]
+
+
+def test_unreachable_scheduler_is_a_clear_error(tmp_path):
+    from pipelines import PipelineError
+
+    executor = DaskExecutor("tcp://127.0.0.1:9", connect_timeout="1s")
+    with pytest.raises(PipelineError, match="cannot reach the dask scheduler"):
+        run_scene(load_scene("demo"), cache=tmp_path, executor=executor)
