@@ -10,15 +10,16 @@ Layout::
 
 An entry is built in a temporary sibling folder and moved into place with one rename, so a
 run killed midway leaves only a ``.tmp-*`` folder that nothing trusts (``cache clear``
-removes them). An entry counts only if its meta.json parses and every file in it has the
-size and SHA-256 recorded there; anything else is reported as corrupt and rebuilt. Two
-processes (or threads) that want the same entry serialise on its lock file, so the second
-finds the first one's result instead of building it again.
+removes them). An entry counts only if its meta.json is intact (it carries a digest of itself), lists
+exactly the files in the entry, and every file has the size and SHA-256 recorded there;
+anything else is reported as corrupt and rebuilt. Building or replacing an entry holds
+its lock file exclusively, reading it holds the lock shared, so two processes (or threads)
+that want the same entry take turns: the second finds the first one's result, and no
+reader sees an entry half replaced.
 """
 
 from __future__ import annotations
 
-import contextlib
 import fcntl
 import hashlib
 import json
@@ -28,7 +29,6 @@ import shutil
 import socket
 import time
 import uuid
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -43,6 +43,50 @@ __all__ = ["Cache", "EntryInfo", "default_cache_dir"]
 META = "meta.json"
 FIGURES = "figures.json"
 FORMAT = 1
+
+
+class _Lock:
+    """flock on ``<stage>/<key>.lock``; one open file per holder, so threads exclude too."""
+
+    def __init__(self, path: Path, mode: int):
+        self.path, self.mode, self.file = path, mode, None
+
+    def __enter__(self):
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.file = open(self.path, "a+b")
+        fcntl.flock(self.file.fileno(), self.mode)
+        return self
+
+    def __exit__(self, *exc):
+        fcntl.flock(self.file.fileno(), fcntl.LOCK_UN)
+        self.file.close()
+
+
+def _meta_digest(meta: dict) -> str:
+    body = {k: v for k, v in meta.items() if k != "meta_sha256"}
+    text = json.dumps(body, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _check_meta(meta: Any, stage: str, key: str) -> None:
+    """Raise CorruptArtefact unless `meta` is a well-formed, self-consistent meta.json."""
+    where = f"{stage}/{key}: {META}"
+    if not isinstance(meta, dict):
+        raise CorruptArtefact(f"{where} is not a JSON object")
+    if meta.get("meta_sha256") != _meta_digest(meta):
+        raise CorruptArtefact(f"{where} does not match its own digest (edited or damaged)")
+    if meta.get("key") != key or meta.get("stage") != stage:
+        raise CorruptArtefact(f"{where} describes another entry")
+    checksums = meta.get("checksums")
+    if not isinstance(checksums, dict) or FIGURES not in checksums or not all(
+        isinstance(c, dict) and isinstance(c.get("bytes"), int) and isinstance(c.get("sha256"), str)
+        for c in checksums.values()
+    ):
+        raise CorruptArtefact(f"{where} has malformed checksums")
+    listed = {f"arrays/{a}.npy" for a in meta.get("arrays", ())}
+    listed |= {f"files/{f}" for f in meta.get("files", ())}
+    if listed | {FIGURES} != set(checksums):
+        raise CorruptArtefact(f"{where} lists arrays/files that its checksums do not cover")
 
 
 def default_cache_dir() -> Path:
@@ -117,26 +161,27 @@ class Cache:
     """
 
     def __init__(self, root: str | Path):
-        self.root = Path(root)
+        # absolute: dask workers elsewhere must resolve it the same way
+        self.root = Path(root).expanduser().resolve()
 
     def entry(self, stage: str, key: str) -> Path:
         return self.root / stage / key
 
-    @contextlib.contextmanager
-    def lock(self, stage: str, key: str) -> Iterator[None]:
-        """Hold the lock of one entry (blocks while another process or thread holds it)."""
-        folder = self.root / stage
-        folder.mkdir(parents=True, exist_ok=True)
-        with open(folder / f"{key}.lock", "a+b") as f:
-            fcntl.flock(f.fileno(), fcntl.LOCK_EX)
-            try:
-                yield
-            finally:
-                fcntl.flock(f.fileno(), fcntl.LOCK_UN)
+    def _lock_path(self, stage: str, key: str) -> Path:
+        return self.root / stage / f"{key}.lock"
+
+    def lock(self, stage: str, key: str) -> _Lock:
+        """Hold one entry exclusively (to build or replace it); blocks while others hold it."""
+        return _Lock(self._lock_path(stage, key), fcntl.LOCK_EX)
+
+    def reading(self, stage: str, key: str) -> _Lock:
+        """Hold one entry shared (to read it): no one replaces it meanwhile."""
+        return _Lock(self._lock_path(stage, key), fcntl.LOCK_SH)
 
     # -- reading ------------------------------------------------------------------------
 
     def meta(self, stage: str, key: str) -> dict[str, Any]:
+        """The entry's meta.json, checked for integrity (not the files it lists)."""
         path = self.entry(stage, key) / META
         try:
             meta = json.loads(path.read_text(encoding="utf-8"))
@@ -144,22 +189,32 @@ class Cache:
             raise
         except (OSError, ValueError) as exc:
             raise CorruptArtefact(f"{stage}/{key}: unreadable {META} ({exc})") from None
-        if not isinstance(meta, dict) or meta.get("key") != key or "checksums" not in meta:
-            raise CorruptArtefact(f"{stage}/{key}: {META} does not describe this entry")
+        _check_meta(meta, stage, key)
         return meta
 
     def verify(self, stage: str, key: str) -> dict[str, Any]:
         """Check every file of an entry against its meta.json; return the meta.
+
+        Takes the entry's lock shared; use :meth:`verify_held` under :meth:`lock`.
 
         Raises
         ------
         FileNotFoundError
             When there is no entry.
         CorruptArtefact
-            Naming the first file that is missing, of the wrong size or checksum.
+            Naming the first file that is missing, extra, of the wrong size or checksum.
         """
+        with self.reading(stage, key):
+            return self.verify_held(stage, key)
+
+    def verify_held(self, stage: str, key: str) -> dict[str, Any]:
+        """:meth:`verify` for a caller that already holds the entry's lock."""
         folder = self.entry(stage, key)
         meta = self.meta(stage, key)
+        on_disk = {p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_file()}
+        extra = sorted(on_disk - set(meta["checksums"]) - {META})
+        if extra:
+            raise CorruptArtefact(f"{stage}/{key}: unexpected file {extra[0]}")
         for rel, expected in meta["checksums"].items():
             path = folder / rel
             if not path.is_file():
@@ -173,10 +228,13 @@ class Cache:
                 raise CorruptArtefact(f"{stage}/{key}: checksum mismatch in {rel}")
         return meta
 
-    def status(self, stage: str, key: str) -> tuple[str, str]:
-        """``("cached", "")``, ``("missing", "")`` or ``("corrupt", reason)``."""
+    def status(self, stage: str, key: str, *, held: bool = False) -> tuple[str, str]:
+        """``("cached", "")``, ``("missing", "")`` or ``("corrupt", reason)``.
+
+        ``held=True`` when the caller holds the entry's lock already.
+        """
         try:
-            self.verify(stage, key)
+            (self.verify_held if held else self.verify)(stage, key)
         except FileNotFoundError:
             return ("missing", "")
         except CorruptArtefact as exc:
@@ -184,8 +242,16 @@ class Cache:
         return ("cached", "")
 
     def load(self, stage: str, key: str, *, verify: bool = True) -> Artefact:
-        """The artefact of an entry; arrays are memory-mapped read-only."""
-        meta = self.verify(stage, key) if verify else self.meta(stage, key)
+        """The artefact of an entry; large arrays are memory-mapped read-only.
+
+        A memory map stays valid if the entry is replaced later; ``files`` are paths, to be
+        read while holding :meth:`reading` if the entry may be replaced meanwhile.
+        """
+        with self.reading(stage, key):
+            return self._load_held(stage, key, verify)
+
+    def _load_held(self, stage: str, key: str, verify: bool) -> Artefact:
+        meta = self.verify_held(stage, key) if verify else self.meta(stage, key)
         folder = self.entry(stage, key)
         arrays = {name: _load_array(folder / "arrays" / f"{name}.npy") for name in meta["arrays"]}
         files = {name: folder / "files" / name for name in meta["files"]}
@@ -204,7 +270,15 @@ class Cache:
             final = self.entry(stage, key)
             if final.exists():
                 self._discard(final)
-            os.rename(tmp, final)
+            try:
+                os.rename(tmp, final)
+            except OSError:
+                # another builder got there first (its lock file was cleared under us):
+                # keep its entry if it verifies, else replace it
+                if self.status(stage, key, held=True)[0] == "cached":
+                    return
+                self._discard(final)
+                os.rename(tmp, final)
             _fsync_dir(parent)
         finally:
             if tmp.exists():
@@ -221,9 +295,13 @@ class Cache:
                 np.save(f, arr, allow_pickle=False)  # (ascontiguousarray would make 0-d 1-d)
                 f.flush()
                 os.fsync(f.fileno())
-        for name in art.files:
+        for name, data in art.files.items():
             with open(tmp / "files" / name, "wb") as f:
-                f.write(art.read_file(name))
+                if isinstance(data, Path):  # large files stream, not through memory
+                    with open(data, "rb") as src:
+                        shutil.copyfileobj(src, f, 1 << 22)
+                else:
+                    f.write(data)
                 f.flush()
                 os.fsync(f.fileno())
         _write_json(tmp / FIGURES, dict(art.figures))
@@ -244,6 +322,7 @@ class Cache:
             "files": sorted(art.files),
             "checksums": checksums,
         }
+        full_meta["meta_sha256"] = _meta_digest(full_meta)
         _write_json(tmp / META, full_meta)  # last: an entry without it is not an entry
 
     def _discard(self, folder: Path) -> None:
@@ -285,14 +364,44 @@ class Cache:
             if p.is_dir() and (p.name.startswith(".tmp-") or p.name.startswith(".trash-"))
         )
 
-    def clear(self, stage: str | None = None) -> int:
-        """Remove every entry (of one stage, if given); return the bytes freed."""
-        freed = 0
-        targets = [self.root / stage] if stage else (
-            [p for p in self.root.iterdir() if p.is_dir()] if self.root.is_dir() else []
-        )
-        for folder in targets:
-            if folder.is_dir():
-                freed += sum(f.stat().st_size for f in folder.rglob("*") if f.is_file())
-                shutil.rmtree(folder)
-        return freed
+    def _try_lock(self, lock_path: Path):
+        f = open(lock_path, "a+b")
+        try:
+            fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            f.close()
+            return None
+        return f
+
+    def clear(self, stage: str | None = None, *, leftovers_only: bool = False) -> tuple[int, int]:
+        """Remove entries (of one stage, if given) and folders left by killed runs.
+
+        Entries that a running process holds are skipped. Returns ``(bytes freed,
+        entries skipped)``.
+        """
+        freed = skipped = 0
+        if not self.root.is_dir():
+            return freed, skipped
+        stage_dirs = [self.root / stage] if stage else [p for p in self.root.iterdir() if p.is_dir()]
+        for stage_dir in stage_dirs:
+            if not stage_dir.is_dir():
+                continue
+            for folder in sorted(p for p in stage_dir.iterdir() if p.is_dir()):
+                leftover = folder.name.startswith((".tmp-", ".trash-"))
+                if leftovers_only and not leftover:
+                    continue
+                key = folder.name.split("-")[1] if leftover else folder.name
+                lock = self._try_lock(stage_dir / f"{key}.lock")
+                if lock is None:  # being built or read right now
+                    skipped += 1
+                    continue
+                try:
+                    freed += sum(f.stat().st_size for f in folder.rglob("*") if f.is_file())
+                    shutil.rmtree(folder, ignore_errors=True)
+                    if not leftovers_only:
+                        (stage_dir / f"{key}.lock").unlink(missing_ok=True)
+                finally:
+                    lock.close()
+            if not leftovers_only and not any(stage_dir.iterdir()):
+                stage_dir.rmdir()
+        return freed, skipped

@@ -144,6 +144,8 @@ def run(
     )
     console.print(_table(result.records, f"scene {sc.name}"))
     _print_outputs(console, out_dir)
+    if until:
+        console.print(f"stopped after {until}: figures in summary.until-{until}.json")
 
 
 def _print_outputs(console, out_dir: Path) -> None:
@@ -295,8 +297,8 @@ def cache_info(cache: CacheOpt = None) -> None:
     console.print(table)
     left = c.leftovers()
     if left:
-        console.print(f"{len(left)} unfinished folder(s) from killed runs (never used; "
-                      "'foamgeo cache clear' removes them)")
+        console.print(f"{len(left)} unfinished folder(s) from killed or running runs (never used; "
+                      "'foamgeo cache clear --leftovers' removes those not in use)")
 
 
 @cache_app.command("clear")
@@ -304,18 +306,25 @@ def cache_info(cache: CacheOpt = None) -> None:
 def cache_clear(
     cache: CacheOpt = None,
     stage: Annotated[str | None, typer.Option("--stage", help="Only this stage's entries.")] = None,
+    leftovers: Annotated[bool, typer.Option(
+        "--leftovers", help="Only folders left by killed runs; keep every entry.")] = False,
 ) -> None:
-    """Remove cached artefacts (all, or one stage's).
+    """Remove cached artefacts (all, or one stage's); entries in use are skipped.
 
     Examples:
 
       foamgeo cache clear
 
+      foamgeo cache clear --leftovers
+
       foamgeo cache clear --stage morphology
     """
     c = _cache(cache)
-    freed = c.clear(stage)
-    print(f"removed {freed / 1e6:.2f} MB from {c.root}" + (f" ({stage})" if stage else ""))
+    freed, skipped = c.clear(stage, leftovers_only=leftovers)
+    what = "unfinished folders" if leftovers else "entries"
+    print(f"removed {freed / 1e6:.2f} MB of {what} from {c.root}" + (f" ({stage})" if stage else ""))
+    if skipped:
+        print(f"skipped {skipped} in use by a running process")
 
 
 def main() -> None:

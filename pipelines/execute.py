@@ -15,9 +15,10 @@ from typing import Literal
 
 from .artefact import Artefact
 from .cache import Cache
-from .errors import StageFailed
+from .errors import CorruptArtefact, StageFailed
 from .progress import stage_progress
 from .registry import Params, get_stage
+from .scratch import stage_scratch
 
 __all__ = ["StageRecord", "ensure_artefact"]
 
@@ -33,6 +34,16 @@ class StageRecord:
     status: Status
     seconds: float
     note: str = ""
+
+
+def _load_input(cache: Cache, name: str, key: str, user: str) -> Artefact:
+    try:
+        return cache.load(name, key)
+    except (FileNotFoundError, CorruptArtefact) as exc:
+        # it verified earlier in this run: someone replaced or damaged it since
+        raise CorruptArtefact(
+            f"input {name}/{key} of stage {user!r} changed during the run ({exc}); run again"
+        ) from None
 
 
 def ensure_artefact(
@@ -52,29 +63,29 @@ def ensure_artefact(
     with cache.lock(name, key):
         note = ""
         if not force:
-            status, reason = cache.status(name, key)
+            status, reason = cache.status(name, key, held=True)
             if status == "cached":
                 return StageRecord(name, key, "cached", 0.0)
             if status == "corrupt":
                 note = reason
                 cache.discard(name, key)
-        loaded: list[Artefact] = [cache.load(n, k) for n, k in inputs]
+        loaded: list[Artefact] = [_load_input(cache, n, k, name) for n, k in inputs]
         start = time.perf_counter()
-        with stage_progress(console, name):
+        with stage_scratch(cache.root / name, key), stage_progress(console, name):
             try:
                 artefact = stage.func(params, *loaded)
             except ValueError as exc:
                 raise StageFailed(f"stage {name!r} refused its input: {exc}") from exc
-        seconds = time.perf_counter() - start
-        if not isinstance(artefact, Artefact):
-            raise TypeError(f"stage {name!r} returned {type(artefact).__name__}, not Artefact")
-        meta = {
-            "version": stage.version,
-            "params": params.model_dump(mode="json"),
-            "keyed_params": stage.keyed_params(params),
-            "inputs": {n: k for n, k in inputs},
-            "duration_s": seconds,
-        }
-        cache.store(name, key, artefact, meta)
+            seconds = time.perf_counter() - start
+            if not isinstance(artefact, Artefact):
+                raise TypeError(f"stage {name!r} returned {type(artefact).__name__}, not Artefact")
+            meta = {
+                "version": stage.version,
+                "params": params.model_dump(mode="json"),
+                "keyed_params": stage.keyed_params(params),
+                "inputs": [[n, k] for n, k in inputs],
+                "duration_s": seconds,
+            }
+            cache.store(name, key, artefact, meta)
     status: Status = "rebuilt" if note else "ran"
     return StageRecord(name, key, status, seconds, note)

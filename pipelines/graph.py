@@ -41,13 +41,13 @@ def canonical_json(value: Any) -> str:
     return json.dumps(value, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
-def artefact_key(stage: Stage, params: Params, input_keys: dict[str, str]) -> str:
+def artefact_key(stage: Stage, params: Params, inputs: tuple[tuple[str, str], ...]) -> str:
     """128-bit hex key of the artefact `stage` makes from `params` and its inputs."""
     payload = {
         "stage": stage.name,
         "version": stage.version,
         "params": stage.keyed_params(params),
-        "inputs": input_keys,
+        "inputs": [list(i) for i in inputs],  # in order: the order is part of the call
     }
     return hashlib.sha256(canonical_json(payload).encode()).hexdigest()[:32]
 
@@ -67,8 +67,12 @@ def plan(scene: Scene, *, until: str | None = None) -> list[PlannedStage]:
         For an unknown `until`, a missing required table, or a cycle between stages.
     """
     stages = all_stages()
-    if until is not None and until not in stages:
-        raise SceneError(scene.source, [("--until", until, f"no stage of that name ({', '.join(stages)})")])
+    if until is not None:
+        full = [p.name for p in plan(scene)]
+        if until not in full:
+            raise SceneError(
+                scene.source, [("--until", until, f"not a stage of this plan ({', '.join(full)})")]
+            )
     targets = [until] if until is not None else list(scene.meta.outputs)
     order: list[str] = []
     visiting: list[str] = []
@@ -97,7 +101,7 @@ def plan(scene: Scene, *, until: str | None = None) -> list[PlannedStage]:
         params = scene.params(name)
         input_names = st.input_names(scene)
         inputs = tuple((n, keys[n]) for n in input_names)
-        keys[name] = artefact_key(st, params, dict(inputs))
+        keys[name] = artefact_key(st, params, inputs)
         planned.append(PlannedStage(st, params, inputs, keys[name]))
     return planned
 

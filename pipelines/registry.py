@@ -53,7 +53,7 @@ class _NotKeyed:
         return "NOT_KEYED"
 
 
-#: Put in ``Annotated[int, NOT_KEYED]`` for fields such as thread counts.
+#: Put in ``Annotated[int, NOT_KEYED]`` for top-level fields such as thread counts.
 NOT_KEYED = _NotKeyed()
 
 
@@ -82,6 +82,21 @@ class Stage:
 _REGISTRY: dict[str, Stage] = {}
 
 
+def _check_not_keyed(model: type[BaseModel], stage_name: str, top: bool = True) -> None:
+    """NOT_KEYED works on whole top-level fields only; refuse it anywhere else."""
+    for field, info in model.model_fields.items():
+        if not top and any(m is NOT_KEYED for m in info.metadata):
+            raise ValueError(f"stage {stage_name!r}: NOT_KEYED on nested field {field!r} is ignored; "
+                             "mark the top-level field")
+        if "NOT_KEYED" in repr(info.annotation):
+            raise ValueError(f"stage {stage_name!r}: put NOT_KEYED on the whole field {field!r}, "
+                             "as Annotated[int | None, NOT_KEYED]")
+        nested = [a for a in getattr(info.annotation, "__args__", ()) + (info.annotation,)
+                  if isinstance(a, type) and issubclass(a, BaseModel)]
+        for sub in nested:
+            _check_not_keyed(sub, stage_name, top=False)
+
+
 def stage(
     name: str,
     *,
@@ -94,6 +109,8 @@ def stage(
         raise ValueError(f"stage name must be an identifier other than 'scene', got {name!r}")
     if not isinstance(version, int) or version < 1:
         raise ValueError(f"stage version must be a positive int, got {version!r}")
+
+    _check_not_keyed(params, name)
 
     def register(func: Callable[..., Any]) -> Callable[..., Any]:
         existing = _REGISTRY.get(name)

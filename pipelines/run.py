@@ -3,7 +3,8 @@
 A run's output folder holds::
 
     summary.json          the figures of the scene's outputs and the artefact keys; the same
-                          bytes on every rerun of the same scene (no timings in it)
+                          bytes on every rerun of the same scene (no timings in it).
+                          With --until STAGE: summary.until-STAGE.json instead
     run.json              what ran and what was cached, with seconds
     scene.resolved.json   every parameter with defaults filled, in SI
     <stage>/<file>        the files each stage made for people (PNG, VTU, PVD ...)
@@ -26,6 +27,7 @@ import itertools
 import json
 import os
 import shutil
+import uuid
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -60,10 +62,7 @@ def summarise(scene: Scene, planned: list[PlannedStage], cache: Cache,
               until: str | None = None) -> dict[str, Any]:
     """The figures of the scene's outputs, with the key of every artefact used."""
     keys = {p.name: p.key for p in planned}
-    outputs = {
-        name: cache.load(name, keys[name], verify=False).figures
-        for name in _targets(scene, until)
-    }
+    outputs = {name: cache.load(name, keys[name]).figures for name in _targets(scene, until)}
     return {
         "scene": scene.name,
         "description": scene.meta.description,
@@ -85,8 +84,13 @@ def _forced_jobs(scene: Scene, planned: list[PlannedStage], force: Iterable[str]
     return {p.id for p in planned if p.name in again}
 
 
+def _temp_beside(path: Path) -> Path:
+    # unique, so two runs writing one output folder never share a temp file
+    return path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
+
+
 def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
+    tmp = _temp_beside(path)
     tmp.write_text(text, encoding="utf-8")
     os.replace(tmp, path)
 
@@ -96,17 +100,19 @@ def _json(value: Any) -> str:
 
 
 def write_outputs(out: Path, scene: Scene, planned: list[PlannedStage],
-                  records: list[StageRecord], summary: dict, cache: Cache) -> None:
+                  records: list[StageRecord], summary: dict, cache: Cache,
+                  until: str | None = None) -> None:
     out.mkdir(parents=True, exist_ok=True)
     for p in planned:
-        art = cache.load(p.name, p.key, verify=False)
-        if art.files:
-            (out / p.name).mkdir(exist_ok=True)
-        for name, src in art.files.items():
-            dst = out / p.name / name
-            tmp = dst.with_name(f".{name}.tmp")
-            shutil.copyfile(src, tmp)  # a copy, so editing outputs cannot touch the cache
-            os.replace(tmp, dst)
+        with cache.reading(p.name, p.key):  # no one replaces the entry while we copy
+            art = cache._load_held(p.name, p.key, verify=False)
+            if art.files:
+                (out / p.name).mkdir(exist_ok=True)
+            for name, src in art.files.items():
+                dst = out / p.name / name
+                tmp = _temp_beside(dst)
+                shutil.copyfile(src, tmp)  # a copy, so editing outputs cannot touch the cache
+                os.replace(tmp, dst)
     resolved = {"scene": scene.meta.model_dump(mode="json")}
     resolved |= {p.name: p.params.model_dump(mode="json") for p in planned}
     _write_atomic(out / "scene.resolved.json", _json(resolved))
@@ -116,7 +122,9 @@ def write_outputs(out: Path, scene: Scene, planned: list[PlannedStage],
         for r in records
     ]
     _write_atomic(out / "run.json", _json({"scene": scene.name, "stages": run}))
-    _write_atomic(out / "summary.json", _json(summary))
+    # a run cut short by --until must not pass for the scene's summary
+    name = "summary.json" if until is None else f"summary.until-{until}.json"
+    _write_atomic(out / name, _json(summary))
 
 
 def _prepare(scene: Scene, until: str | None, force: Iterable[str]):
@@ -155,7 +163,8 @@ def run_scene(
     result = results[0]
     if out is not None:
         out = Path(out)
-        write_outputs(out, scene, result.plan, result.records, result.summary, _as_cache(cache))
+        write_outputs(out, scene, result.plan, result.records, result.summary, _as_cache(cache),
+                      until)
         result = RunResult(result.scene, result.plan, result.records, result.summary, out)
     return result
 
@@ -223,15 +232,16 @@ def run_sweep(
         results.append(RunResult(s, planned, recs, summarise(s, planned, cache, until), None))
     if out is not None:
         out = Path(out)
-        results = _write_sweep(out, variants, results, cache)
+        results = _write_sweep(out, variants, results, cache, until)
     return results
 
 
-def _write_sweep(out: Path, variants, results: list[RunResult], cache: Cache) -> list[RunResult]:
+def _write_sweep(out: Path, variants, results: list[RunResult], cache: Cache,
+                 until: str | None) -> list[RunResult]:
     written, rows = [], []
     for i, (values, r) in enumerate(zip(variants, results, strict=True)):
         folder = out / f"v{i:03d}"
-        write_outputs(folder, r.scene, r.plan, r.records, r.summary, cache)
+        write_outputs(folder, r.scene, r.plan, r.records, r.summary, cache, until)
         written.append(RunResult(r.scene, r.plan, r.records, r.summary, folder))
         row = {"variant": folder.name, **{k: json.dumps(v) for k, v in values.items()}}
         for stage, figs in r.summary["outputs"].items():

@@ -77,7 +77,8 @@ def to_si(value: Any, unit: str) -> float:
             f"{value!r} is not in units of {unit}: it has dimension "
             f"{parsed.dimensionality}, expected {target.dimensionality}"
         )
-    return float(parsed.to(unit).magnitude)
+    # 15 significant digits: "0.07 cm", "0.7 mm" and 7e-4 are one value, and one cache key
+    return float(f"{float(parsed.to(unit).magnitude):.15g}")
 
 
 def _finite(x: float) -> float:

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import tempfile
-from pathlib import Path
 from typing import Annotated, Literal
 
 from pydantic import Field, PositiveInt, model_validator
 
 from ..artefact import Artefact
 from ..registry import Params, stage
+from ..scratch import scratch_dir
 from ..units import Length
 
 
@@ -54,8 +53,7 @@ def lattice(params: LatticeParams) -> Artefact:
     from foamgeo.export import write_struts_vtu
 
     lat = build_lattice(params)
-    with tempfile.TemporaryDirectory() as tmp:
-        vtu = write_struts_vtu(Path(tmp) / "lattice.vtu", lat).read_bytes()
+    vtu = write_struts_vtu(scratch_dir() / "lattice.vtu", lat)
     figures = {
         "kind": params.kind,
         "nodes": int(len(lat.nodes)),

@@ -140,3 +140,96 @@ def test_interrupted_write_is_never_an_entry(cache):
     assert len(cache.leftovers()) == 1
     cache.clear()
     assert cache.leftovers() == [] and cache.entries() == []
+
+
+def test_every_byte_flip_of_meta_json_is_caught(cache):
+    cache.store("s", KEY, Artefact(arrays={"a": np.arange(10.0)}, files={"f.txt": b"x"}), meta={})
+    path = cache.entry("s", KEY) / "meta.json"
+    original = path.read_bytes()
+    meaning = json.loads(original)
+    missed = []
+    for i in range(len(original)):
+        data = bytearray(original)
+        data[i] ^= 0x01
+        path.write_bytes(bytes(data))
+        status, _ = cache.status("s", KEY)  # must not raise anything but report
+        if status == "cached":
+            try:
+                same = json.loads(bytes(data)) == meaning
+            except ValueError:
+                same = False
+            if not same:
+                missed.append(i)
+    path.write_bytes(original)
+    assert missed == [] and cache.status("s", KEY)[0] == "cached"
+
+
+@pytest.mark.parametrize("edit", ["empty_checksums", "unlisted_array", "extra_file"])
+def test_consistent_looking_but_wrong_entries_are_corrupt(cache, edit):
+    from pipelines.cache import _meta_digest
+
+    cache.store("s", KEY, Artefact(arrays={"a": np.arange(10.0)}), meta={})
+    folder = cache.entry("s", KEY)
+    meta = json.loads((folder / "meta.json").read_text())
+    if edit == "extra_file":
+        (folder / "arrays" / "b.npy").write_bytes(b"stray")
+    else:
+        if edit == "empty_checksums":
+            meta["checksums"] = {}
+        else:
+            meta["arrays"].append("ghost")
+        meta["meta_sha256"] = _meta_digest(meta)  # even with a matching digest
+        (folder / "meta.json").write_text(json.dumps(meta))
+    assert cache.status("s", KEY)[0] == "corrupt"
+
+
+def test_readers_never_see_an_entry_half_replaced(cache):
+    import threading
+
+    def art(i):
+        return Artefact(arrays={"a": np.full(1000, float(i))}, figures={"i": i}, files={"f": b"%d" % i})
+
+    cache.store("s", KEY, art(0), meta={})
+    errors, stop = [], threading.Event()
+
+    def writer():
+        for i in range(1, 60):
+            with cache.lock("s", KEY):
+                cache.store("s", KEY, art(i), meta={})
+        stop.set()
+
+    def reader():
+        while not stop.is_set():
+            try:
+                with cache.reading("s", KEY):
+                    a = cache._load_held("s", KEY, verify=True)
+                    assert int(a.arrays["a"][0]) == a.figures["i"] == int(a.read_file("f"))
+            except Exception as exc:  # noqa: BLE001
+                errors.append(repr(exc))
+
+    threads = [threading.Thread(target=writer), threading.Thread(target=reader),
+               threading.Thread(target=reader)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert errors == []
+
+
+def test_clear_skips_entries_in_use_and_can_keep_entries(cache):
+    cache.store("s", KEY, Artefact(figures={"x": 1}), meta={})
+    (cache.root / "s" / f".tmp-{'cd' * 16}-dead").mkdir()
+    assert cache.clear(leftovers_only=True)[1] == 0
+    assert cache.leftovers() == [] and cache.status("s", KEY)[0] == "cached"
+    with cache.reading("s", KEY):
+        freed, skipped = cache.clear()
+    assert skipped == 1 and cache.status("s", KEY)[0] == "cached"
+    freed, skipped = cache.clear()
+    assert freed > 0 and skipped == 0 and cache.entries() == []
+
+
+def test_cache_root_is_absolute(tmp_path, monkeypatch):
+    from pipelines import Cache
+
+    monkeypatch.chdir(tmp_path)
+    assert Cache(".foamcache").root == tmp_path / ".foamcache"

@@ -54,7 +54,7 @@ def test_run_twice_then_stages_and_cache(tmp_path):
     info = foamgeo("cache", "info", "--cache", tmp_path / "c", cwd=tmp_path)
     assert "lattice" in info.stdout and "morphology" in info.stdout
     cleared = foamgeo("cache", "clear", "--cache", tmp_path / "c", cwd=tmp_path)
-    assert cleared.returncode == 0 and not any((tmp_path / "c").iterdir())
+    assert cleared.returncode == 0 and not any((tmp_path / "c").iterdir())  # lock files too
 
 
 def test_flipped_byte_is_reported_by_stages_and_rebuilt_by_run(tmp_path):

@@ -77,3 +77,31 @@ print(json.dumps(sorted(m for m in ("gmsh", "pyvista", "vtk", "distributed",
 """
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert json.loads(out.stdout.strip().splitlines()[-1]) == []
+
+
+def test_not_keyed_is_refused_where_it_would_be_ignored():
+    from typing import Annotated
+
+    from pipelines.registry import NOT_KEYED
+
+    class Inner(Params):
+        threads: Annotated[int, NOT_KEYED] = 1
+
+    class Nested(Params):
+        inner: Inner = Inner()
+
+    class InUnion(Params):
+        threads: Annotated[int, NOT_KEYED] | None = None
+
+    with pytest.raises(ValueError, match="nested field 'threads'"):
+        stage("t_bad_nested", version=1, params=Nested)
+    with pytest.raises(ValueError, match="whole field 'threads'"):
+        stage("t_bad_union", version=1, params=InUnion)
+
+
+def test_unit_spellings_share_a_key():
+    a = keys(scene_dict(t_ramp={"length": "0.07 cm"}))
+    b = keys(scene_dict(t_ramp={"length": "0.7 mm"}))
+    c = keys(scene_dict(t_ramp={"length": "700 um"}))
+    d = keys(scene_dict(t_ramp={"length": 7e-4}))
+    assert a == b == c == d

@@ -89,3 +89,47 @@ def test_progress_shows_only_for_stages_longer_than_a_second():
     assert "t_long_stage" not in shown(0.0)
     out = shown(1.3)
     assert "t_long_stage" in out and "50%" in out
+
+
+def test_two_runs_writing_one_output_folder_do_not_collide(cache, tmp_path):
+    import threading
+
+    scene = scene_from_dict(scene_dict())
+    run_scene(scene, cache=cache)
+    errors = []
+
+    def again():
+        for _ in range(15):
+            try:
+                run_scene(scene, cache=cache, out=tmp_path / "o")
+            except Exception as exc:  # noqa: BLE001
+                errors.append(repr(exc))
+
+    threads = [threading.Thread(target=again) for _ in range(3)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert errors == [] and json.loads((tmp_path / "o" / "summary.json").read_text())["scene"] == "t"
+    assert not list((tmp_path / "o").glob(".*.tmp"))
+
+
+def test_until_writes_its_own_summary_and_refuses_stages_outside_the_plan(cache, tmp_path):
+    scene = scene_from_dict(scene_dict(outputs=["t_slow"], t_slow={"seconds": 0.0}))
+    run_scene(scene, cache=cache, out=tmp_path / "o", until="t_scale")
+    assert (tmp_path / "o" / "summary.until-t_scale.json").is_file()
+    assert not (tmp_path / "o" / "summary.json").exists()
+    with pytest.raises(SceneError, match="not a stage of this plan"):
+        run_scene(scene_from_dict(scene_dict()), cache=cache, until="t_slow")
+
+
+def test_figures_become_plain_json_and_nan_is_named():
+    import numpy as np
+
+    from pipelines import Artefact
+
+    a = Artefact(figures={"n": np.int64(3), "x": np.float64(0.5), "v": np.arange(2), "t": (1, 2)})
+    assert a.figures == {"n": 3, "x": 0.5, "v": [0, 1], "t": [1, 2]}
+    assert type(a.figures["n"]) is int
+    with pytest.raises(ValueError, match="figure 'bad' is nan"):
+        Artefact(figures={"bad": float("nan")})
