@@ -52,6 +52,15 @@ def _positive_count(value, name: str) -> int:
     return int(value)
 
 
+def _taper(value) -> float:
+    """Ratio of a strut's end diameter to its mid-span diameter: >= 1 (1: a cylinder)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not value >= 1:
+        raise ValueError(f"strut_taper must be a real number >= 1, got {value!r}")
+    if not np.isfinite(value):
+        raise ValueError(f"strut_taper must be finite, got {value!r}")
+    return float(value)
+
+
 def _positive_finite(value, name: str) -> float:
     """Validate a real scale parameter: finite and > 0."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
@@ -86,6 +95,13 @@ class Lattice:
         ``faces``; ``None`` otherwise.
     n_cells : int, optional
         Number of closed cells (per period for a periodic lattice).
+    strut_diameters : (m,) float64 array, m, optional
+        Mid-span diameter of each strut (seed 000's DL); set by :meth:`with_sizes`.
+    node_diameters : (n,) float64 array, m, optional
+        Diameter of the sphere at each node (seed 000's DS).
+    strut_taper : float, default 1.0
+        End diameter / mid-span diameter of every strut (1: cylinders); a strut is two
+        truncated cones meeting at mid-span.
 
     Examples
     --------
@@ -107,6 +123,9 @@ class Lattice:
     faces: tuple[np.ndarray, ...] | None = None
     face_shifts: tuple[np.ndarray, ...] | None = field(default=None)
     n_cells: int | None = None
+    strut_diameters: np.ndarray | None = None
+    node_diameters: np.ndarray | None = None
+    strut_taper: float = 1.0
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__  # frozen: normalise fields once, here only
@@ -147,8 +166,28 @@ class Lattice:
             ("faces", faces),
             ("face_shifts", face_shifts),
             ("n_cells", None if self.n_cells is None else int(self.n_cells)),
+            ("strut_diameters", self._checked_sizes(self.strut_diameters, len(struts), "strut_diameters")),
+            ("node_diameters", self._checked_sizes(self.node_diameters, len(nodes), "node_diameters")),
+            ("strut_taper", _taper(self.strut_taper)),
         ):
             set_(self, name, value)
+
+    @staticmethod
+    def _checked_sizes(values, count: int, name: str) -> np.ndarray | None:
+        if values is None:
+            return None
+        array = _frozen(np.reshape(values, (-1,)), np.float64, (), name)
+        if len(array) != count:
+            raise ValueError(f"{name} must have one value per {name.split('_')[0]} ({count}), "
+                             f"got {len(array)}")
+        if not np.all(np.isfinite(array)) or np.any(array <= 0):
+            raise ValueError(f"{name} must be finite and > 0, got min {array.min()!r}")
+        return array
+
+    @property
+    def has_sizes(self) -> bool:
+        """Whether strut and node diameters are set (needed for solids and voxels)."""
+        return self.strut_diameters is not None and self.node_diameters is not None
 
     def _checked_faces(self, n_nodes: int):
         """Validate and freeze ``faces`` / ``face_shifts`` (both or neither)."""
@@ -264,6 +303,11 @@ class Lattice:
             faces=faces,
             face_shifts=face_shifts,
             n_cells=None if self.n_cells is None else self.n_cells * len(tiles),
+            strut_diameters=None if self.strut_diameters is None
+            else np.tile(self.strut_diameters, len(tiles)),
+            node_diameters=None if self.node_diameters is None
+            else np.tile(self.node_diameters, len(tiles)),
+            strut_taper=self.strut_taper,
         )
 
     def scaled(self, factor: float) -> Lattice:
@@ -277,7 +321,7 @@ class Lattice:
         Returns
         -------
         Lattice
-            Same topology, lengths multiplied by ``factor``.
+            Same topology, lengths and diameters multiplied by ``factor``.
 
         Examples
         --------
@@ -295,6 +339,9 @@ class Lattice:
             faces=self.faces,
             face_shifts=self.face_shifts,
             n_cells=self.n_cells,
+            strut_diameters=None if self.strut_diameters is None else self.strut_diameters * factor,
+            node_diameters=None if self.node_diameters is None else self.node_diameters * factor,
+            strut_taper=self.strut_taper,
         )
 
     def with_mean_ligament_length(self, length: float) -> Lattice:
@@ -319,14 +366,35 @@ class Lattice:
         length = _positive_finite(length, "length")
         return self.scaled(length / self.mean_ligament_length)
 
+    def with_sizes(self, mode="constant", **options) -> Lattice:
+        """Strut and node diameters, constant or stochastic: see :func:`foamgeo.sizes.sized`."""
+        from .sizes import sized
+
+        return sized(self, mode, **options)
+
+    def with_diameter_scale(self, factor: float) -> Lattice:
+        """Every strut and node diameter times `factor` (the density knob); geometry kept."""
+        from dataclasses import replace
+
+        if not self.has_sizes:
+            raise ValueError("with_diameter_scale needs sizes: call with_sizes first")
+        factor = _positive_finite(factor, "factor")
+        return replace(self, strut_diameters=self.strut_diameters * factor,
+                       node_diameters=self.node_diameters * factor)
+
     # ------------------------------------------------------------------- export
 
-    def unwrapped(self) -> tuple[np.ndarray, np.ndarray]:
+    def unwrapped(self, *, return_sources: bool = False):
         """Open geometry for export: every strut a straight segment in space.
 
         A strut that crosses the periodic boundary ends at an extra image node
         ``nodes[j] + shift * box`` (one per distinct node and shift, shared by all struts
         reaching it), so points may lie outside ``[0, box)``.
+
+        Parameters
+        ----------
+        return_sources : bool, default False
+            Also return, per point, the node it is (an image of).
 
         Returns
         -------
@@ -334,6 +402,8 @@ class Lattice:
             The ``n`` nodes first, then the image nodes.
         segments : (m, 2) int64 array
             Point indices of each strut, in strut order.
+        sources : (p,) int64 array
+            Only with ``return_sources``.
 
         Examples
         --------
@@ -345,13 +415,14 @@ class Lattice:
         n = len(self.nodes)
         segments = self.struts.copy()
         crossing = np.flatnonzero(np.any(self.shifts != 0, axis=1))
-        if len(crossing) == 0:
-            return self.nodes.copy(), segments
-        keys = np.column_stack([self.struts[crossing, 1], self.shifts[crossing]])
-        images, inverse = np.unique(keys, axis=0, return_inverse=True)
-        segments[crossing, 1] = n + inverse.ravel()
-        image_points = self.nodes[images[:, 0]] + images[:, 1:] * self.box
-        return np.concatenate([self.nodes, image_points]), segments
+        points, sources = self.nodes.copy(), np.arange(n, dtype=np.int64)
+        if len(crossing):
+            keys = np.column_stack([self.struts[crossing, 1], self.shifts[crossing]])
+            images, inverse = np.unique(keys, axis=0, return_inverse=True)
+            segments[crossing, 1] = n + inverse.ravel()
+            points = np.concatenate([points, self.nodes[images[:, 0]] + images[:, 1:] * self.box])
+            sources = np.concatenate([sources, images[:, 0]])
+        return (points, segments, sources) if return_sources else (points, segments)
 
     def as_arrays(self) -> dict[str, np.ndarray]:
         """Lossless flat arrays, e.g. for ``np.savez``.
@@ -363,7 +434,8 @@ class Lattice:
             faces, ``face_nodes`` (sum k,) int64, ``face_shifts`` (sum k, 3) int64 and
             ``face_offsets`` (F + 1,) int64 (face ``f`` is rows
             ``face_offsets[f]:face_offsets[f + 1]``); with a cell count, ``n_cells``
-            (0-d int64).
+            (0-d int64); with sizes, ``strut_diameters`` and ``node_diameters``;
+            ``strut_taper`` (0-d float64).
 
         Examples
         --------
@@ -385,6 +457,11 @@ class Lattice:
             arrays["face_shifts"] = np.concatenate(self.face_shifts).astype(np.int64)
         if self.n_cells is not None:
             arrays["n_cells"] = np.array(self.n_cells, dtype=np.int64)
+        if self.strut_diameters is not None:
+            arrays["strut_diameters"] = self.strut_diameters.copy()
+        if self.node_diameters is not None:
+            arrays["node_diameters"] = self.node_diameters.copy()
+        arrays["strut_taper"] = np.array(self.strut_taper)
         return arrays
 
     @classmethod
@@ -425,4 +502,7 @@ class Lattice:
             faces=faces,
             face_shifts=face_shifts,
             n_cells=int(arrays["n_cells"]) if "n_cells" in arrays else None,
+            strut_diameters=arrays.get("strut_diameters"),
+            node_diameters=arrays.get("node_diameters"),
+            strut_taper=float(arrays.get("strut_taper", 1.0)),
         )
