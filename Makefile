@@ -2,7 +2,7 @@
 VENV   ?= .venv
 PYTHON ?= python3
 PY     := $(VENV)/bin/python
-EXTRAS := viz,distributed,dev
+EXTRAS := viz,solid,distributed,dev
 # What gmsh and offscreen VTK need on a bare Debian (see shared NOTES.md).
 DEB_LIBS := libgl1 libglu1-mesa libxrender1 libxcursor1 libxft2 libxinerama1 libgomp1 libegl1
 
