@@ -243,7 +243,8 @@ def _write_sweep(out: Path, variants, results: list[RunResult], cache: Cache,
         folder = out / f"v{i:03d}"
         write_outputs(folder, r.scene, r.plan, r.records, r.summary, cache, until)
         written.append(RunResult(r.scene, r.plan, r.records, r.summary, folder))
-        row = {"variant": folder.name, **{k: json.dumps(v) for k, v in values.items()}}
+        row = {"variant": folder.name,
+               **{k: v if isinstance(v, int | float | str) else json.dumps(v) for k, v in values.items()}}
         for stage, figs in r.summary["outputs"].items():
             for name, value in figs.items():
                 if isinstance(value, int | float | str | bool):

@@ -57,6 +57,7 @@ def test_local_sweep_shares_common_stages(cache, tmp_path):
     assert len({r.plan[0].key for r in results}) == 1       # one ramp for all three
     rows = (tmp_path / "sw" / "sweep.csv").read_text().splitlines()
     assert rows[0].startswith("variant,t_scale.factor") and len(rows) == 4
+    assert rows[1].startswith("v000,1.0,")
     assert (tmp_path / "sw" / "v002" / "summary.json").is_file()
 
 
