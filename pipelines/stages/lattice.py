@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal
 
+import numpy as np
 from pydantic import Field, PositiveInt, model_validator
 
 from ..artefact import Artefact
@@ -13,51 +15,64 @@ from ..units import Length
 
 
 class LatticeParams(Params):
-    """``[lattice]``: which foam, how many cubic periods, and one size (exactly one of
-    ``cell_size``, ``ppi`` or ``ligament_length``)."""
+    """``[lattice]``: which foam, its scale (exactly one of ``cell_size``, ``ppi`` or
+    ``ligament_length``) and its extent (``cells`` periods, or a ``size`` to cover)."""
 
     kind: Literal["kelvin", "weaire_phelan"] = "weaire_phelan"
-    cells: tuple[PositiveInt, PositiveInt, PositiveInt] = (1, 1, 1)
+    cells: tuple[PositiveInt, PositiveInt, PositiveInt] | None = None
+    size: tuple[Length, Length, Length] | None = None
     cell_size: Length | None = None
     ppi: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
     ligament_length: Length | None = None
 
     @model_validator(mode="after")
-    def _one_size(self) -> LatticeParams:
+    def _one_scale_one_extent(self) -> LatticeParams:
         given = [n for n in ("cell_size", "ppi", "ligament_length") if getattr(self, n) is not None]
         if len(given) != 1:
             raise ValueError(
                 "give exactly one of cell_size, ppi or ligament_length"
                 + (f" (got {', '.join(given)})" if given else "")
             )
+        if self.cells is not None and self.size is not None:
+            raise ValueError("give cells or size, not both")
         return self
 
 
 def build_lattice(params: LatticeParams):
+    """The periodic lattice and the region (2, 3) it is meant to fill, both in m."""
     import foamgeo
 
     builder = {"kelvin": foamgeo.kelvin, "weaire_phelan": foamgeo.weaire_phelan}[params.kind]
     if params.ppi is not None:
-        size = foamgeo.cell_size_from_ppi(params.ppi, kind=params.kind)
+        period = foamgeo.cell_size_from_ppi(params.ppi, kind=params.kind)
     else:
-        size = params.cell_size or 1.0
-    lattice = builder(size).tiled(*params.cells)
+        period = params.cell_size or 1.0
+    unit = builder(period)
     if params.ligament_length is not None:
-        lattice = lattice.with_mean_ligament_length(params.ligament_length)
-    return lattice
+        unit = unit.with_mean_ligament_length(params.ligament_length)
+    if params.size is not None:
+        size = np.array(params.size)
+        cells = tuple(max(1, math.ceil(s / b - 1e-9)) for s, b in zip(size, unit.box, strict=True))
+    else:
+        cells = params.cells or (1, 1, 1)
+    lattice = unit.tiled(*cells)
+    region = np.array([np.zeros(3), size if params.size is not None else lattice.box])
+    return lattice, region
 
 
-@stage("lattice", version=1, params=LatticeParams)
+@stage("lattice", version=2, params=LatticeParams)
 def lattice(params: LatticeParams) -> Artefact:
-    """Periodic strut lattice (nodes, struts, image shifts, box); ``lattice.vtu`` for ParaView."""
+    """Periodic strut lattice covering the region; ``lattice.vtu`` for ParaView."""
     from foamgeo.export import write_struts_vtu
 
-    lat = build_lattice(params)
+    lat, region = build_lattice(params)
     vtu = write_struts_vtu(scratch_dir() / "lattice.vtu", lat)
     figures = {
         "kind": params.kind,
-        "nodes": int(len(lat.nodes)),
-        "struts": int(len(lat.struts)),
-        "box_mm": [float(x) * 1e3 for x in lat.box],
+        "nodes": len(lat.nodes),
+        "struts": len(lat.struts),
+        "box_mm": (lat.box * 1e3).tolist(),
+        "region_mm": (region * 1e3).tolist(),
     }
-    return Artefact(arrays=lat.as_arrays(), figures=figures, files={"lattice.vtu": vtu})
+    return Artefact(arrays={**lat.as_arrays(), "region": region}, figures=figures,
+                    files={"lattice.vtu": vtu})
