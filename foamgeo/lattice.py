@@ -372,6 +372,18 @@ class Lattice:
 
         return sized(self, mode, **options)
 
+    def jittered(self, fraction: float, *, rng, min_length_fraction: float = 0.25) -> Lattice:
+        """Every node moved at random: see :func:`foamgeo.randomise.jittered`."""
+        from .randomise import jittered
+
+        return jittered(self, fraction, rng=rng, min_length_fraction=min_length_fraction)
+
+    def rotated_subunits(self, blocks, *, max_angle: float = 90.0, rng, region=None):
+        """Randomly rotated, fused sub-units: see :func:`foamgeo.randomise.rotated_subunits`."""
+        from .randomise import rotated_subunits
+
+        return rotated_subunits(self, blocks, max_angle=max_angle, rng=rng, region=region)
+
     def with_diameter_scale(self, factor: float) -> Lattice:
         """Every strut and node diameter times `factor` (the density knob); geometry kept."""
         from dataclasses import replace

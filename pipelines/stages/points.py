@@ -1,0 +1,42 @@
+"""Stage ``points``: material points for the particle solvers, from the voxels."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from pydantic import Field, NonNegativeInt, PositiveInt
+
+from ..artefact import Artefact
+from ..registry import Params, stage
+from ..scratch import scratch_dir
+from ..units import Density, Length
+
+
+class PointsParams(Params):
+    """``[points]``: material density, optional point spacing, material id."""
+
+    density: Density = 2700.0  # aluminium
+    spacing: Length | None = None
+    use_grayscale: bool = False
+    material: Annotated[NonNegativeInt, Field(le=2**31 - 1)] = 0
+    vtu_max_points: PositiveInt = 2_000_000
+
+
+@stage("points", version=1, params=PointsParams, inputs=("voxels",))
+def points(params: PointsParams, voxels: Artefact) -> Artefact:
+    """One point per solid voxel (or at a given spacing) with volume and mass; ``points.vtu``."""
+    from foamgeo.export import write_points_vtu
+    from foamgeo.points import material_points
+    from foamgeo.voxels import Voxels
+
+    pts = material_points(Voxels.from_arrays(dict(voxels.arrays)), density=params.density,
+                          spacing=params.spacing, material=params.material,
+                          use_grayscale=params.use_grayscale)
+    figures = {"points": len(pts), "total_mass_g": pts.total_mass * 1e3,
+               "total_volume_mm3": pts.total_volume * 1e9}
+    files = {}
+    if len(pts) <= params.vtu_max_points:
+        files["points.vtu"] = write_points_vtu(scratch_dir() / "points.vtu", pts)
+    arrays = {"x": pts.x, "volume": pts.volume, "mass": pts.mass, "material": pts.material,
+              "scale": pts.scale}
+    return Artefact(arrays=arrays, figures=figures, files=files)
