@@ -201,6 +201,43 @@ class Solid:
         _, labels = connected_components(graph, directed=False)
         return int(len(np.unique(labels[np.unique(t)])))
 
+    def _triangle_labels(self) -> np.ndarray:
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+
+        n, t = len(self.vertices), self.triangles
+        rows = np.concatenate([t[:, 0], t[:, 1]])
+        cols = np.concatenate([t[:, 1], t[:, 2]])
+        graph = coo_matrix((np.ones(len(rows), dtype=np.int8), (rows, cols)), shape=(n, n))
+        _, labels = connected_components(graph, directed=False)
+        return labels[t[:, 0]]
+
+    def largest_body(self) -> tuple[Solid, int, float]:
+        """The body of largest volume, and what the others were.
+
+        A box crop cuts off strut stubs whose connection to the foam lies outside the box;
+        they are separate bodies that a solver would see as loose fragments.
+
+        Returns
+        -------
+        body : Solid
+            Its vertices renumbered to those it uses.
+        dropped_bodies : int
+        dropped_volume : float, m^3
+        """
+        if len(self.triangles) == 0:
+            return self, 0, 0.0
+        labels = self._triangle_labels()
+        v = self.vertices[self.triangles]
+        signed = np.einsum("ij,ij->i", v[:, 0], np.cross(v[:, 1], v[:, 2])) / 6.0
+        volumes = np.bincount(np.unique(labels, return_inverse=True)[1], weights=signed)
+        ids = np.unique(labels)
+        keep = ids[int(np.argmax(volumes))]
+        tris = self.triangles[labels == keep]
+        used, inverse = np.unique(tris, return_inverse=True)
+        body = Solid(self.vertices[used], inverse.reshape(-1, 3).astype(np.int64))
+        return body, len(ids) - 1, float(volumes.sum() - volumes.max())
+
     @cached_property
     def euler_characteristic(self) -> int:
         """int: ``V - E + F`` over the vertices used (2 per sphere-like body, 2 - 2g per

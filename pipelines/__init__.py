@@ -6,7 +6,7 @@ Example
 -------
 >>> from pipelines import load_scene, plan
 >>> [p.name for p in plan(load_scene("demo"))]
-['lattice', 'morphology']
+['lattice', 'randomise', 'morphology']
 """
 
 from .artefact import Artefact

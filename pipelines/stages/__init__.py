@@ -4,4 +4,4 @@ Each module holds one stage: its parameters model and its function. Module level
 stay light so that planning a scene loads nothing heavy.
 """
 
-from . import lattice, morphology, points, randomise, voxels  # noqa: F401
+from . import lattice, morphology, points, randomise, solid, voxels  # noqa: F401

@@ -38,8 +38,12 @@ class LatticeParams(Params):
         return self
 
 
-def build_lattice(params: LatticeParams):
-    """The periodic lattice and the region (2, 3) it is meant to fill, both in m."""
+def period_of(params: LatticeParams) -> float:
+    """Side of one cubic period of the lattice, m."""
+    return float(build_unit(params).box[0])
+
+
+def build_unit(params: LatticeParams):
     import foamgeo
 
     builder = {"kelvin": foamgeo.kelvin, "weaire_phelan": foamgeo.weaire_phelan}[params.kind]
@@ -50,6 +54,12 @@ def build_lattice(params: LatticeParams):
     unit = builder(period)
     if params.ligament_length is not None:
         unit = unit.with_mean_ligament_length(params.ligament_length)
+    return unit
+
+
+def build_lattice(params: LatticeParams):
+    """The periodic lattice and the region (2, 3) it is meant to fill, both in m."""
+    unit = build_unit(params)
     if params.size is not None:
         size = np.array(params.size)
         cells = tuple(max(1, math.ceil(s / b - 1e-9)) for s, b in zip(size, unit.box, strict=True))
@@ -60,7 +70,7 @@ def build_lattice(params: LatticeParams):
     return lattice, region
 
 
-@stage("lattice", version=2, params=LatticeParams)
+@stage("lattice", version=3, params=LatticeParams)
 def lattice(params: LatticeParams) -> Artefact:
     """Periodic strut lattice covering the region; ``lattice.vtu`` for ParaView."""
     from foamgeo.export import write_struts_vtu
@@ -71,6 +81,7 @@ def lattice(params: LatticeParams) -> Artefact:
         "kind": params.kind,
         "nodes": len(lat.nodes),
         "struts": len(lat.struts),
+        "period_mm": float(period_of(params)) * 1e3,
         "box_mm": (lat.box * 1e3).tolist(),
         "region_mm": (region * 1e3).tolist(),
     }

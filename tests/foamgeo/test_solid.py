@@ -216,3 +216,20 @@ def test_bad_inputs_are_refused_naming_the_parameter(kelvin):
         solid(kelvin, max_volume_error=0)
     with pytest.raises(ValueError, match="lattice_or_primitives"):
         solid(np.zeros((3, 3)))
+
+
+def test_largest_body_keeps_the_biggest_and_reports_the_rest():
+    from foamgeo.primitives import Primitives
+
+    # two disjoint spheres of radius 1 and 0.5: the small one is dropped, volumes add up
+    p = Primitives(
+        starts=np.zeros((0, 3)), ends=np.zeros((0, 3)), mid_radii=np.zeros(0),
+        end_radii=np.zeros(0), strut_ids=np.zeros(0, np.int64),
+        centres=np.array([[0.0, 0.0, 0.0], [5.0, 0.0, 0.0]]), node_radii=np.array([1.0, 0.5]),
+        node_ids=np.arange(2), region=np.array([[-2.0, -2.0, -2.0], [7.0, 2.0, 2.0]]))
+    both = solid(p, circular_segments=16)
+    assert both.n_bodies == 2
+    body, dropped, dropped_volume = both.largest_body()
+    assert body.n_bodies == 1 and body.is_watertight and dropped == 1
+    assert body.volume == pytest.approx(4 / 3 * np.pi, rel=1e-9)
+    assert dropped_volume == pytest.approx(4 / 3 * np.pi * 0.125, rel=1e-9)

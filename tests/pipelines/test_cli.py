@@ -42,15 +42,15 @@ def test_run_twice_then_stages_and_cache(tmp_path):
     assert first.returncode == 0, first.stderr
     summary = (tmp_path / "o" / "summary.json").read_bytes()
     second = foamgeo("run", scene, "--cache", tmp_path / "c", "--out", tmp_path / "o", cwd=tmp_path)
-    assert second.returncode == 0 and second.stderr.count("cached") == 2
+    assert second.returncode == 0 and second.stderr.count("cached") == 3  # lattice, randomise, morphology
     assert (tmp_path / "o" / "summary.json").read_bytes() == summary
     m = json.loads(summary)["outputs"]["morphology"]
     assert (m["nodes"], m["struts"], m["cells"]) == (24, 48, 4)
     assert m["ligament_length_mean_mm"] == pytest.approx(2 * 2**0.5 / 4)  # sqrt(2) a / 4
     assert (tmp_path / "o" / "lattice" / "lattice.vtu").is_file()
-    assert (tmp_path / "o" / "morphology" / "ligament_lengths.png").read_bytes()[:4] == b"\x89PNG"
+    assert (tmp_path / "o" / "morphology" / "histograms.png").read_bytes()[:4] == b"\x89PNG"
     plan = foamgeo("stages", scene, "--cache", tmp_path / "c", cwd=tmp_path)
-    assert plan.returncode == 0 and plan.stdout.count("cached") == 2
+    assert plan.returncode == 0 and plan.stdout.count("cached") == 3
     info = foamgeo("cache", "info", "--cache", tmp_path / "c", cwd=tmp_path)
     assert "lattice" in info.stdout and "morphology" in info.stdout
     cleared = foamgeo("cache", "clear", "--cache", tmp_path / "c", cwd=tmp_path)

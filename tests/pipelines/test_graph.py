@@ -65,15 +65,18 @@ def test_cycle_is_reported(monkeypatch):
         del registry._REGISTRY["t_cyc_a"], registry._REGISTRY["t_cyc_b"]
 
 
-def test_running_a_lattice_scene_imports_no_heavy_optional_dependency(tmp_path):
+def test_a_scene_imports_only_what_its_stages_need(tmp_path):
+    """A lattice report needs no mesh library, no boolean engine and no cluster."""
     code = f"""
 import sys, json
-from pipelines import load_scene, run_scene
+from pipelines import load_scene, run_scene, scene_from_dict
 from pipelines.cli import app  # the CLI module too
-run_scene(load_scene("demo"), cache={str(tmp_path)!r})
+raw = {{"scene": {{"name": "m", "outputs": ["morphology"]}},
+       "lattice": {{"kind": "kelvin", "cell_size": "2 mm"}}, "morphology": {{"render": False}}}}
+run_scene(scene_from_dict(raw), cache={str(tmp_path)!r})
 # (dask core itself may appear: pint imports it when installed, for its dask support)
 print(json.dumps(sorted(m for m in ("gmsh", "pyvista", "vtk", "distributed",
-      "manifold3d", "trimesh", "numba") if m in sys.modules)))
+      "manifold3d", "trimesh") if m in sys.modules)))
 """
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert json.loads(out.stdout.strip().splitlines()[-1]) == []

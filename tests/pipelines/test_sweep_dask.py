@@ -16,7 +16,7 @@ def test_sweep_of_four_variants_matches_local(tmp_path):
     assert len(local) == len(dask) == 4
     for a, b in zip(local, dask, strict=True):
         assert a.summary == b.summary
-        assert [r.status for r in b.records] == ["ran", "ran"]
+        assert {r.status for r in b.records} == {"ran"}
     cells = [r.summary["outputs"]["morphology"]["cells"] for r in dask]
     assert cells == [2, 4, 8, 16]
     # shared cache: a rerun on dask finds everything cached
