@@ -46,15 +46,16 @@ def main() -> None:
             lambda: cache.load("voxels", "0" * 32, verify=False), repeat=3)
         art = voxels = None  # free the 400 MB before the demo runs
 
-        scene = load_scene("demo")
-        figures["plan_demo_ms"] = 1e3 * seconds(lambda: plan(scene), repeat=5)
-        figures["demo_first_run_s"] = seconds(lambda: run_scene(scene, cache=tmp / "demo"))
-        figures["demo_cached_run_s"] = seconds(lambda: run_scene(scene, cache=tmp / "demo"), repeat=3)
+        scene = load_scene("lattice-report")
+        figures["plan_ms"] = 1e3 * seconds(lambda: plan(scene), repeat=5)
+        figures["lattice_report_first_run_s"] = seconds(lambda: run_scene(scene, cache=tmp / "demo"))
+        figures["lattice_report_cached_run_s"] = seconds(
+            lambda: run_scene(scene, cache=tmp / "demo"), repeat=3)
         cli = [sys.executable, "-m", "pipelines.cli"]
         figures["cli_help_s"] = seconds(
             lambda: subprocess.run([*cli, "--help"], check=True, capture_output=True), repeat=3)
         figures["cli_cached_run_s"] = seconds(
-            lambda: subprocess.run([*cli, "run", "demo", "--cache", str(tmp / "demo"),
+            lambda: subprocess.run([*cli, "run", "lattice-report", "--cache", str(tmp / "demo"),
                                     "--out", str(tmp / "out")], check=True, capture_output=True),
             repeat=3)
     print(json.dumps({k: round(v, 4) if isinstance(v, float) else v for k, v in figures.items()}))

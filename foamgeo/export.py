@@ -70,8 +70,8 @@ def write_voxels_vtk(path: str | Path, voxels) -> Path:
     if path.suffix != ".vtk":
         raise ValueError(f"path must end in .vtk, got {str(path)!r}")
     nz, ny, nx = voxels.shape
-    dz, dy, dx = voxels.spacing
-    z0, y0, x0 = voxels.origin
+    dz, dy, dx = (float(v) for v in voxels.spacing)
+    z0, y0, x0 = (float(v) for v in voxels.origin)
     header = (
         "# vtk DataFile Version 3.0\nfoamgeo voxels (solid = 1)\nBINARY\n"
         "DATASET STRUCTURED_POINTS\n"

@@ -5,7 +5,7 @@ The only package that imports both :mod:`foamgeo` and :mod:`solvers`.
 Example
 -------
 >>> from pipelines import load_scene, plan
->>> [p.name for p in plan(load_scene("demo"))]
+>>> [p.name for p in plan(load_scene("lattice-report"))]
 ['lattice', 'randomise', 'morphology']
 """
 

@@ -259,6 +259,71 @@ def demo(out: OutOpt = None, cache: CacheOpt = None) -> None:
 
 
 @app.command()
+@user_errors
+def lattice(
+    kind: Annotated[str, typer.Argument(help="weaire-phelan or kelvin.")],
+    ppi: Annotated[float | None, typer.Option(help="Pores per inch (see docs/lattices.md).")] = None,
+    cell_size: Annotated[str | None, typer.Option(help="Side of one cubic period, e.g. 3mm.")] = None,
+    ligament_length: Annotated[str | None, typer.Option(help="Mean ligament length, e.g. 0.707mm.")] = None,
+    size: Annotated[tuple[str, str, str] | None,
+                    typer.Option(help="Region x y z, e.g. 10mm 10mm 10mm.")] = None,
+    cells: Annotated[tuple[int, int, int] | None, typer.Option(help="Periods along x y z.")] = None,
+    sizes: Annotated[str, typer.Option(help="Diameters: constant or stochastic.")] = "stochastic",
+    jitter: Annotated[float, typer.Option(help="Node jitter, fraction of the mean ligament.")] = 0.0,
+    rotate: Annotated[tuple[int, int, int] | None, typer.Option(help="Sub-unit blocks x y z.")] = None,
+    max_angle: Annotated[float, typer.Option(help="Largest sub-unit rotation, degrees.")] = 90.0,
+    density: Annotated[float | None, typer.Option(help="Target relative density, e.g. 0.0745.")] = None,
+    solid: Annotated[bool, typer.Option("--solid", help="Also build the watertight solid.")] = False,
+    voxels: Annotated[str | None, typer.Option(help="Also voxelise at this voxel size, e.g. 20um.")] = None,
+    rng: Annotated[int, typer.Option(help="Random stream (same number, same foam).")] = 0,
+    out: OutOpt = None,
+    cache: CacheOpt = None,
+) -> None:
+    """Build a foam lattice in one command: a scene made from the options, then run.
+
+    Writes OUT/summary.json with the morphology (relative density, cells, PPI, ligament
+    length and diameter statistics, connectivity), histograms and a rendering, the lattice
+    as VTU, and with --solid / --voxels the solid (STL, VTU) and the voxels.
+
+    Examples:
+
+      foamgeo lattice weaire-phelan --ppi 40 --size 10mm 10mm 10mm --jitter 0.1 --out DIR
+
+      foamgeo lattice weaire-phelan --ligament-length 0.707mm --size 20mm 10mm 10mm
+        --jitter 0.1 --rotate 2 1 1 --density 0.0745 --solid --voxels 20um
+    """
+    from .run import run_scene
+    from .scene import scene_from_dict
+
+    lattice_table = {"kind": kind.replace("-", "_")}
+    for key, value in (("ppi", ppi), ("cell_size", cell_size), ("ligament_length", ligament_length),
+                       ("size", list(size) if size else None), ("cells", list(cells) if cells else None)):
+        if value is not None:
+            lattice_table[key] = value
+    randomise = {"sizes": sizes, "jitter": jitter, "max_angle": max_angle, "rng": rng}
+    if rotate:
+        randomise["rotation_blocks"] = list(rotate)
+    if density is not None:
+        randomise["relative_density"] = density
+    outputs = ["morphology"] + (["solid"] if solid else []) + (["voxels"] if voxels else [])
+    raw = {"scene": {"name": f"{kind.replace('_', '-')}-lattice", "outputs": outputs},
+           "lattice": lattice_table, "randomise": randomise}
+    if voxels:
+        raw["voxels"] = {"voxel_size": voxels}
+    sc = scene_from_dict(raw, source="foamgeo lattice")
+    console = _console()
+    out_dir = out or Path("out") / sc.name
+    result = run_scene(sc, cache=_cache(cache), out=out_dir, on_done=_print_stage(console))
+    console.print(_table(result.records, f"{sc.name}"))
+    m = result.summary["outputs"]["morphology"]
+    console.print(
+        f"relative density {m.get('relative_density', float('nan')):.4f} "
+        f"({m.get('relative_density_from')}), {m['struts']} struts, "
+        f"mean ligament {m['ligament_length_mean_mm']:.3f} mm, {m.get('connected_bodies')} body(ies)")
+    _print_outputs(console, out_dir)
+
+
+@app.command()
 def scenes() -> None:
     """List the bundled scenes (usable by name wherever a scene file is expected).
 

@@ -14,7 +14,7 @@ Example
 >>> import tempfile
 >>> from pipelines import load_scene, run_scene
 >>> d = tempfile.mkdtemp()
->>> result = run_scene(load_scene("demo"), cache=f"{d}/cache", out=f"{d}/out")
+>>> result = run_scene(load_scene("lattice-report"), cache=f"{d}/cache", out=f"{d}/out")
 >>> sorted(result.summary["outputs"])
 ['morphology']
 """
@@ -210,7 +210,7 @@ def run_sweep(
     >>> import tempfile
     >>> from pipelines import load_scene
     >>> d = tempfile.mkdtemp()
-    >>> rs = run_sweep(load_scene("demo"), grid({"lattice.kind": ["kelvin", "weaire_phelan"]}),
+    >>> rs = run_sweep(load_scene("lattice-report"), grid({"lattice.kind": ["kelvin", "weaire_phelan"]}),
     ...                cache=d)
     >>> [r.summary["outputs"]["morphology"]["nodes"] > 0 for r in rs]
     [True, True]

@@ -61,10 +61,10 @@ def test_local_sweep_shares_common_stages(cache, tmp_path):
     assert (tmp_path / "sw" / "v002" / "summary.json").is_file()
 
 
-def test_demo_scene_reports_the_lattice_it_built(cache):
-    r = run_scene(load_scene("demo"), cache=cache)
+def test_lattice_report_scene_reports_the_lattice_it_built(cache):
+    r = run_scene(load_scene("lattice-report"), cache=cache)
     m = r.summary["outputs"]["morphology"]
-    # 3 x 3 x 3 Weaire-Phelan periods: 27 x (46 nodes, 92 struts, 8 cells)
+    # lattice-report: 3 x 3 x 3 Weaire-Phelan periods: 27 x (46 nodes, 92 struts, 8 cells)
     assert (m["nodes"], m["struts"], m["cells"]) == (27 * 46, 27 * 92, 27 * 8)
     assert m["node_degree_min"] == m["node_degree_max"] == 4
     assert m["ligament_length_mean_mm"] == pytest.approx(0.707, rel=1e-12)

@@ -10,7 +10,7 @@ VARIANTS = grid({"lattice.kind": ["kelvin", "weaire_phelan"], "lattice.cells": [
 
 
 def test_sweep_of_four_variants_matches_local(tmp_path):
-    scene = load_scene("demo")
+    scene = load_scene("lattice-report")
     local = run_sweep(scene, VARIANTS, cache=tmp_path / "local")
     dask = run_sweep(scene, VARIANTS, cache=tmp_path / "dask", executor=DaskExecutor())
     assert len(local) == len(dask) == 4
@@ -25,7 +25,7 @@ def test_sweep_of_four_variants_matches_local(tmp_path):
 
 
 def test_single_scene_on_dask_shares_the_local_cache(tmp_path):
-    scene = load_scene("demo")
+    scene = load_scene("lattice-report")
     local = run_scene(scene, cache=tmp_path / "c")
     dask = run_scene(scene, cache=tmp_path / "c", executor=DaskExecutor())
     assert dask.summary == local.summary and {r.status for r in dask.records} == {"cached"}
@@ -35,7 +35,7 @@ def test_sweep_on_a_scheduler_with_worker_processes_matches_local(tmp_path):
     """Workers in other processes: parameters travel pickled, artefacts through the cache."""
     from distributed import LocalCluster
 
-    scene = load_scene("demo")
+    scene = load_scene("lattice-report")
     variants = VARIANTS[:2]
     local = run_sweep(scene, variants, cache=tmp_path / "local")
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
@@ -50,4 +50,4 @@ def test_unreachable_scheduler_is_a_clear_error(tmp_path):
 
     executor = DaskExecutor("tcp://127.0.0.1:9", connect_timeout="1s")
     with pytest.raises(PipelineError, match="cannot reach the dask scheduler"):
-        run_scene(load_scene("demo"), cache=tmp_path, executor=executor)
+        run_scene(load_scene("lattice-report"), cache=tmp_path, executor=executor)
