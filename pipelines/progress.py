@@ -76,7 +76,7 @@ class _Bar:
 @contextmanager
 def stage_progress(console, label: str) -> Iterator[None]:
     """Show a progress line for `label` if the block lasts more than a second."""
-    if console is None:
+    if console is None or not console.is_terminal:  # logs get the final table only
         yield
         return
     bar = _Bar(console, label)
