@@ -3,6 +3,9 @@
 Geometry and images only: lattices, randomisation, solids, voxels, µ-CT, RVEs, material
 points and gmsh skins. It knows nothing of the solvers or the pipelines.
 
+Conventions: SI units (m, kg, s, Pa); points are ``(x, y, z)``; voxel arrays are indexed
+``(z, y, x)`` with spacing and origin in the same order.
+
 Example
 -------
 >>> import foamgeo
@@ -11,8 +14,26 @@ Example
 (368, 3)
 """
 
+from .density import relative_density, with_relative_density
 from .lattice import Lattice
+from .points import MaterialPoints, material_points
+from .randomise import connected_components
 from .unit_cells import cell_size_from_ppi, kelvin, weaire_phelan
+from .voxels import Voxels, voxelised
 
-__all__ = ["Lattice", "cell_size_from_ppi", "kelvin", "weaire_phelan"]
+# (the solid builder stays in foamgeo.solid: it needs the optional manifold3d)
+
+__all__ = [
+    "Lattice",
+    "MaterialPoints",
+    "Voxels",
+    "cell_size_from_ppi",
+    "connected_components",
+    "kelvin",
+    "material_points",
+    "relative_density",
+    "voxelised",
+    "weaire_phelan",
+    "with_relative_density",
+]
 __version__ = "0.1.0"
