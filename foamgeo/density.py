@@ -24,6 +24,7 @@ True
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,6 +32,14 @@ import numpy as np
 from .lattice import Lattice
 
 __all__ = ["DensityTarget", "relative_density", "with_relative_density"]
+
+
+#: mean strut diameter / mean ligament length beyond which targeting refuses (seed 000: 0.25)
+MAX_ASPECT = 0.5
+
+
+def _real(value) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
 
 
 _GRID_SHIFT = np.array([0.618034, 0.414214, 0.732051])  # irrational fractions of a voxel
@@ -122,14 +131,21 @@ def with_relative_density(
     Raises
     ------
     ValueError
-        For a target outside (0, 1), a bad tolerance, or no convergence (the target may
-        need struts so thick that the foam closes up).
+        For a target outside (0, 1), a bad tolerance, no convergence, or a target that
+        needs struts thicker than half their length (``MAX_ASPECT``).
     """
-    if not (isinstance(target, int | float) and 0 < target < 1):
+    if not (_real(target) and 0 < target < 1):
         raise ValueError(f"target relative density must be in (0, 1), got {target!r}")
-    if not (0 < tolerance < 0.1):
+    if not (_real(tolerance) and 0 < tolerance < 0.1):
         raise ValueError(f"tolerance must be in (0, 0.1), got {tolerance!r}")
-    h = _default_voxel(lattice) if voxel_size is None else voxel_size
+    if isinstance(max_iterations, bool) or not isinstance(max_iterations, numbers.Integral) \
+            or max_iterations < 1:
+        raise ValueError(f"max_iterations must be an integer >= 1, got {max_iterations!r}")
+    if voxel_size is not None and not (_real(voxel_size) and voxel_size > 0):
+        raise ValueError(f"voxel_size must be a length > 0 in m, got {voxel_size!r}")
+    if not lattice.has_sizes:
+        raise ValueError("with_relative_density needs sizes: call with_sizes first")
+    h = _default_voxel(lattice) if voxel_size is None else float(voxel_size)
 
     def measure(s: float) -> float:
         # the voxel size follows the diameters, so the relative error stays the same
@@ -154,5 +170,12 @@ def with_relative_density(
             f"target relative density {target} not reached in {max_iterations} iterations "
             f"(last {rho:.5g} at diameter scale {s:.4g})"
         )
+    dense = lattice.with_diameter_scale(s)
+    aspect = float(np.mean(dense.strut_diameters) / dense.mean_ligament_length)
+    if aspect > MAX_ASPECT:
+        raise ValueError(
+            f"target relative density {target} needs struts {aspect:.2f} times as thick as they "
+            f"are long (at most {MAX_ASPECT}): the foam closes up and a strut model no longer "
+            "describes it")
     report = DensityTarget(target, rho, s, len(history) - 1, tuple(history))
-    return lattice.with_diameter_scale(s), report
+    return dense, report

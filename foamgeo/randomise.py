@@ -557,6 +557,13 @@ def rotated_subunits(
     if not 0.0 <= max_angle <= 180.0:
         raise ValueError(f"max_angle must be in [0, 180] degrees, got {max_angle!r}")
     reg = _subunit_region(lattice, region)
+    edge = float(np.min((reg[1] - reg[0]) / counts))
+    if edge < lattice.mean_ligament_length:
+        # a block must hold whole cells' worth of struts, or most of it falls away
+        raise ValueError(
+            f"blocks {tuple(int(c) for c in counts)} make sub-units {edge * 1e3:.3g} mm wide, "
+            f"less than the mean ligament length {lattice.mean_ligament_length * 1e3:.3g} mm; "
+            "use fewer blocks (a period or more per block keeps the loss under 1 %)")
     grid = _grid(reg, counts)
     n_blocks = len(grid.centres)
 

@@ -341,6 +341,10 @@ class CylinderCrop:
         object.__setattr__(self, "radius", float(r))
 
 
+#: slabs a solid is built in (its triangles depend on it; the worker count does not)
+DEFAULT_SLABS = 4
+
+
 def _polygon_deficit(n: int) -> float:
     """Relative area missing from a regular n-gon inscribed in its circle."""
     return 1.0 - n * math.sin(2 * math.pi / n) / (2 * math.pi)
@@ -577,6 +581,7 @@ def solid(
     circular_segments: int | None = None,
     max_volume_error: float = 0.05,
     workers: int | None = None,
+    slabs: int = DEFAULT_SLABS,
 ) -> Solid:
     """The union of a foam's strut frusta and node spheres, cut to a box or a cylinder.
 
@@ -597,8 +602,12 @@ def solid(
         deficit itself is corrected away (see the module docstring); the union's remaining
         error is smaller, measured there.
     workers : int, optional
-        Processes (slabs along the longest axis), >= 1; default ``os.cpu_count()``; 1
-        unions in this process.
+        Processes that union the slabs at once, >= 1; default ``os.cpu_count()``; 1
+        unions in this process. The mesh does not depend on it.
+    slabs : int, default 4
+        Pieces along the longest axis, each unioned on its own, then joined (fewer where
+        the crop is too thin for them). The triangles depend on it, so it belongs to the
+        description of the solid (and to a cache key), unlike `workers`.
 
     Returns
     -------
@@ -623,21 +632,42 @@ def solid(
     n = (circular_segments_for(max_volume_error) if circular_segments is None
          else _checked_count(circular_segments, "circular_segments", 3))
     workers = (os.cpu_count() or 1) if workers is None else _checked_count(workers, "workers", 1)
+    slabs = _checked_count(slabs, "slabs", 1)
     cylinder = _checked_crop(crop)
     p, box = _gathered(lattice_or_primitives, region)
     _check_overlap(p, box)
+    _check_cylinder(cylinder, box)
     p0, p1, r0, r1 = _frusta(p, n)
     n_crop = _crop_segments(cylinder, p)
-    tasks = _slab_tasks(p0, p1, r0, r1, p, n, box, cylinder, n_crop, workers)
+    tasks = _slab_tasks(p0, p1, r0, r1, p, n, box, cylinder, n_crop, slabs)
     if len(tasks) == 1:
-        return Solid(*_mesh_arrays(_slab_manifold(tasks[0])))
-    # This process unions the first slab itself while the pool does the rest: one worker
-    # fewer to start, and one slab fewer to rebuild from arrays before the join.
-    with ProcessPoolExecutor(max_workers=len(tasks) - 1) as pool:
-        futures = [pool.submit(_union_slab, task) for task in tasks[1:]]
-        own = _slab_manifold(tasks[0])
-        slabs = [f.result() for f in futures]
-    return _joined(own, slabs)
+        result = Solid(*_mesh_arrays(_slab_manifold(tasks[0])))
+    elif workers == 1:
+        result = _joined(_slab_manifold(tasks[0]), [_union_slab(t) for t in tasks[1:]])
+    else:
+        # This process unions the first slab itself while the pool does the rest: one
+        # worker fewer to start, one slab fewer to rebuild from arrays before the join.
+        # The same slabs are joined in the same order whatever `workers` is: same bytes.
+        with ProcessPoolExecutor(max_workers=min(workers - 1, len(tasks) - 1)) as pool:
+            futures = [pool.submit(_union_slab, task) for task in tasks[1:]]
+            own = _slab_manifold(tasks[0])
+            result = _joined(own, [f.result() for f in futures])
+    if len(result.triangles) == 0:
+        raise ValueError(f"the crop {crop!r} of region {box.tolist()} holds no material")
+    return result
+
+
+def _check_cylinder(cylinder: CylinderCrop | None, box: np.ndarray) -> None:
+    """The crop volume is pi r^2 h only if the circle lies inside the box's xy extent."""
+    if cylinder is None:
+        return
+    (cx, cy), r = cylinder.centre_xy, cylinder.radius
+    tol = 1e-9 * r
+    if (cx - r < box[0, 0] - tol or cx + r > box[1, 0] + tol
+            or cy - r < box[0, 1] - tol or cy + r > box[1, 1] + tol):
+        raise ValueError(
+            f"cylinder crop (centre {(cx, cy)}, radius {r}) must lie inside the region's xy "
+            f"extent x {box[:, 0].tolist()}, y {box[:, 1].tolist()} m")
 
 
 def _check_overlap(p: Primitives, box: np.ndarray) -> None:
@@ -656,12 +686,12 @@ def _crop_segments(cylinder: CylinderCrop | None, p: Primitives) -> int:
     return int(max(64, 4 * math.ceil(n / 4)))
 
 
-def _slab_tasks(p0, p1, r0, r1, p, n, box, cylinder, n_crop, workers) -> list[tuple]:
+def _slab_tasks(p0, p1, r0, r1, p, n, box, cylinder, n_crop, slabs) -> list[tuple]:
     """One task per slab: the pieces whose bounds reach into it, and the slab box."""
     axis = int(np.argmax(box[1] - box[0]))
     # Slabs narrower than a few primitives would mostly repeat each other's work.
     widest = 4 * max(p.max_radius, 1e-300)
-    count = int(max(1, min(workers, (box[1, axis] - box[0, axis]) // widest)))
+    count = int(max(1, min(slabs, (box[1, axis] - box[0, axis]) // widest)))
     planes = np.linspace(box[0, axis], box[1, axis], count + 1)
     planes[0], planes[-1] = box[0, axis], box[1, axis]  # the crop faces, exactly
     reach = 1.2 * np.maximum(r0, r1)  # polygon radii, with room for the sphere polygons

@@ -189,10 +189,10 @@ class Voxels:
         >>> sorted(Voxels.from_arrays(vox.as_arrays()).as_arrays())
         ['mask', 'origin', 'spacing']
         """
-        arrays = {"mask": self.mask.copy(), "spacing": self.spacing.copy(),
-                  "origin": self.origin.copy()}
+        # the arrays are read-only: share them (a 5e8-voxel mask is not copied to be saved)
+        arrays = {"mask": self.mask, "spacing": self.spacing, "origin": self.origin}
         if self.grayscale is not None:
-            arrays["grayscale"] = self.grayscale.copy()
+            arrays["grayscale"] = self.grayscale
         return arrays
 
     @classmethod
@@ -223,6 +223,9 @@ def _checked_region(region) -> np.ndarray:
 def _grid(region: np.ndarray, voxel_size: float) -> tuple[tuple[int, int, int], np.ndarray]:
     """Voxel counts and spacing, (z, y, x), tiling `region` exactly."""
     extent = (region[1] - region[0])[::-1]
+    if voxel_size > extent.min() * (1 + 1e-9):
+        raise ValueError(f"voxel_size {voxel_size!r} m is larger than the region's smallest "
+                         f"extent {extent.min()!r} m")
     ratio = extent / voxel_size
     counts = np.maximum(np.ceil(ratio * (1.0 - 1e-9)), 1.0)
     total = float(np.prod(counts))

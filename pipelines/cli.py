@@ -143,15 +143,22 @@ def run(
         executor=_executor(executor, scheduler, console), on_done=_print_stage(console),
     )
     console.print(_table(result.records, f"scene {sc.name}"))
-    _print_outputs(console, out_dir)
+    _print_outputs(console, out_dir, [p.name for p in result.plan],
+                   f"summary.until-{until}.json" if until else "summary.json")
     if until:
         console.print(f"stopped after {until}: figures in summary.until-{until}.json")
 
 
-def _print_outputs(console, out_dir: Path) -> None:
+def _print_outputs(console, out_dir: Path, stage_names, summary: str = "summary.json") -> None:
+    """The files this run wrote (older stage folders in OUT are left alone, not listed)."""
     console.print(f"outputs in {out_dir}/:")
-    for path in sorted(p for p in out_dir.rglob("*") if p.is_file() and not p.name.startswith(".")):
-        console.print(f"  {path}", markup=False, highlight=False)
+    paths = [out_dir / n for n in (summary, "run.json", "scene.resolved.json")]
+    for name in stage_names:
+        if (out_dir / name).is_dir():
+            paths += sorted((out_dir / name).iterdir())
+    for path in paths:
+        if path.is_file() and not path.name.startswith("."):
+            console.print(f"  {path}", markup=False, highlight=False)
 
 
 @app.command()
@@ -287,10 +294,16 @@ def lattice(
 
     Examples:
 
-      foamgeo lattice weaire-phelan --ppi 40 --size 10mm 10mm 10mm --jitter 0.1 --out DIR
+      foamgeo lattice weaire-phelan --ligament-length 0.707mm --size 10mm 10mm 10mm
+        --jitter 0.1 --out DIR
 
       foamgeo lattice weaire-phelan --ligament-length 0.707mm --size 20mm 10mm 10mm
         --jitter 0.1 --rotate 2 1 1 --density 0.0745 --solid --voxels 20um
+
+      foamgeo lattice kelvin --ppi 40 --cells 4 4 4 --sizes constant
+
+    (--ppi uses the relation of docs/lattices.md, which gives seed 000's 40 PPI foam
+    ligaments of 0.39 mm, not its 0.707 mm: prefer --ligament-length when it is known.)
     """
     from .run import run_scene
     from .scene import scene_from_dict
@@ -320,7 +333,7 @@ def lattice(
         f"relative density {m.get('relative_density', float('nan')):.4f} "
         f"({m.get('relative_density_from')}), {m['struts']} struts, "
         f"mean ligament {m['ligament_length_mean_mm']:.3f} mm, {m.get('connected_bodies')} body(ies)")
-    _print_outputs(console, out_dir)
+    _print_outputs(console, out_dir, [p.name for p in result.plan])
 
 
 @app.command()

@@ -22,6 +22,9 @@ class SolidParams(Params):
     circular_segments: Annotated[int, Field(ge=3, le=128)] | None = None
     keep_largest_body: bool = True
     formats: tuple[Literal["stl", "ply", "vtu"], ...] = ("stl", "vtu")
+    #: pieces unioned separately then joined: part of the mesh, so part of the key
+    slabs: Annotated[int, Field(ge=1, le=64)] = 4
+    #: processes: never changes the mesh, so not in the key
     workers: Annotated[int | None, NOT_KEYED] = None
 
     @model_validator(mode="after")
@@ -31,7 +34,7 @@ class SolidParams(Params):
         return self
 
 
-@stage("solid", version=1, params=SolidParams, inputs=("randomise",))
+@stage("solid", version=2, params=SolidParams, inputs=("randomise",))
 def solid(params: SolidParams, foam: Artefact) -> Artefact:
     """Watertight triangle mesh of the foam in its region; STL/VTU for CAD and ParaView."""
     import numpy as np
@@ -50,7 +53,7 @@ def solid(params: SolidParams, foam: Artefact) -> Artefact:
         crop = CylinderCrop(centre, params.cylinder_radius)
         crop_volume = math.pi * params.cylinder_radius**2 * float(extent[2])
     mesh = build(lat, region=region, crop=crop, circular_segments=params.circular_segments,
-                 workers=params.workers)
+                 workers=params.workers, slabs=params.slabs)
     bodies_before = mesh.n_bodies
     dropped, dropped_volume = 0, 0.0
     if params.keep_largest_body:

@@ -54,3 +54,23 @@ def test_bad_target_is_refused(target):
     lat = foamgeo.kelvin(2e-3).with_sizes(strut_diameter=0.2e-3, node_diameter=0.3e-3)
     with pytest.raises(ValueError, match="target relative density"):
         with_relative_density(lat, target)
+
+
+def test_a_target_that_closes_the_foam_is_refused():
+    lat = foamgeo.kelvin(1e-3).with_sizes(strut_diameter=0.1e-3, node_diameter=0.15e-3)
+    with pytest.raises(ValueError, match="closes up"):
+        with_relative_density(lat, 0.6)
+
+
+@pytest.mark.parametrize("kwargs, match", [({"voxel_size": "1"}, "voxel_size"),
+                                           ({"max_iterations": 0}, "max_iterations")])
+def test_bad_measurement_options_are_refused(kwargs, match):
+    lat = foamgeo.kelvin(1e-3).with_sizes(strut_diameter=0.1e-3, node_diameter=0.15e-3)
+    with pytest.raises(ValueError, match=match):
+        with_relative_density(lat, 0.05, **kwargs)
+
+
+def test_numpy_targets_are_accepted():
+    lat = foamgeo.kelvin(2e-3).with_sizes(strut_diameter=0.2e-3, node_diameter=0.3e-3)
+    _, report = with_relative_density(lat, np.float32(0.05))
+    assert abs(report.relative_density / 0.05 - 1) <= 2e-3

@@ -317,3 +317,11 @@ def test_rotated_subunits_needs_a_sized_periodic_lattice(wp):
     foam, _ = rotated_subunits(wp, (1, 1, 1), rng=0)
     with pytest.raises(ValueError, match="periodic"):
         rotated_subunits(foam, (1, 1, 1), rng=0)
+
+
+def test_blocks_smaller_than_a_ligament_are_refused():
+    import foamgeo
+
+    lat = foamgeo.weaire_phelan(3e-3).with_sizes()
+    with pytest.raises(ValueError, match=r"blocks \(10, 10, 10\) make sub-units"):
+        lat.rotated_subunits((10, 10, 10), rng=0)

@@ -233,3 +233,21 @@ def test_largest_body_keeps_the_biggest_and_reports_the_rest():
     assert body.n_bodies == 1 and body.is_watertight and dropped == 1
     assert body.volume == pytest.approx(4 / 3 * np.pi, rel=1e-9)
     assert dropped_volume == pytest.approx(4 / 3 * np.pi * 0.125, rel=1e-9)
+
+
+def test_the_mesh_does_not_depend_on_the_worker_count():
+    """Same slabs, same join order: identical bytes on a laptop, on CI and on dask workers."""
+    lat = foamgeo.kelvin(1e-3).with_sizes(strut_diameter=0.1e-3, node_diameter=0.15e-3).tiled(3, 1, 1)
+    one = solid(lat, circular_segments=8, workers=1, slabs=3)
+    two = solid(lat, circular_segments=8, workers=2, slabs=3)
+    assert np.array_equal(one.vertices, two.vertices) and np.array_equal(one.triangles, two.triangles)
+
+
+@pytest.mark.parametrize("crop, match", [
+    (("cylinder", (0.5e-3, 0.5e-3), 1.0), "cylinder crop"),       # wider than the box
+    (("cylinder", (5.0, 5.0), 1e-4), "cylinder crop"),            # outside it
+])
+def test_cylinder_crops_outside_the_box_are_refused(crop, match):
+    lat = foamgeo.kelvin(1e-3).with_sizes(strut_diameter=0.1e-3, node_diameter=0.15e-3)
+    with pytest.raises(ValueError, match=match):
+        solid(lat, crop=crop, circular_segments=8, workers=1)

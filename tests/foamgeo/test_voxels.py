@@ -334,3 +334,11 @@ def test_voxelised_validation():
     assert MAX_VOXELS == 4e9
     with pytest.raises(ValueError, match="lattice_or_primitives"):
         voxelised(np.zeros(3), 0.1)
+
+
+def test_a_voxel_larger_than_the_region_is_refused():
+    import foamgeo
+
+    lat = foamgeo.kelvin(1e-3).with_sizes(strut_diameter=0.1e-3, node_diameter=0.15e-3)
+    with pytest.raises(ValueError, match="voxel_size 1.0 m is larger than the region"):
+        voxelised(lat, 1.0)
