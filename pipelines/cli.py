@@ -350,6 +350,192 @@ def scenes() -> None:
         print(f"{name:<24} {SCENES_DIR / (name + '.toml')}")
 
 
+ct_app = typer.Typer(help="µ-CT scans: look at one, threshold it.", no_args_is_help=True,
+                     rich_markup_mode=None)
+study_app = typer.Typer(help="Studies over many cached runs.", no_args_is_help=True,
+                        rich_markup_mode=None)
+app.add_typer(ct_app, name="ct")
+app.add_typer(study_app, name="study")
+
+ScanArg = Annotated[str, typer.Argument(help="Scan: TIFF folder or file, .npy/.npz, .nrrd, .aim, or raw.")]
+ShapeOpt = Annotated[tuple[int, int, int] | None, typer.Option(help="Raw only: nz ny nx.")]
+DtypeOpt = Annotated[str | None, typer.Option(help="Raw only: e.g. uint16.")]
+OrderOpt = Annotated[str | None, typer.Option("--byte-order", help="Raw only: little or big.")]
+SpacingOpt = Annotated[tuple[str, str, str] | None,
+                       typer.Option(help="Voxel size dz dy dx, e.g. 14.4um 14.4um 14.4um.")]
+MethodOpts = dict(
+    otsu=Annotated[bool, typer.Option("--otsu", help="Otsu's threshold (the default).")],
+    value=Annotated[float | None, typer.Option(help="Threshold in the scan's units.")],
+    fraction=Annotated[float | None, typer.Option(help="Fraction of full scale (seed 003: 0.2).")],
+    porosity=Annotated[float | None, typer.Option(help="Target porosity, e.g. 0.70.")],
+    full_scale=Annotated[float | None, typer.Option(help="Full scale, e.g. 4095 for 12-bit data.")],
+)
+
+
+def _scan_table(path, shape, dtype, byte_order, spacing) -> dict:
+    table: dict = {"path": path}
+    for key, value in (("shape", list(shape) if shape else None), ("dtype", dtype),
+                       ("byte_order", byte_order), ("spacing", list(spacing) if spacing else None)):
+        if value is not None:
+            table[key] = value
+    return table
+
+
+def _segment_table(value, fraction, porosity, full_scale) -> dict:
+    chosen = [(m, v) for m, v in (("value", value), ("fraction", fraction), ("porosity", porosity))
+              if v is not None]
+    if len(chosen) > 1:
+        raise SceneError("foamgeo ct", [("--" + chosen[1][0], chosen[1][1],
+                                         "give one of --otsu, --value, --fraction, --porosity")])
+    table: dict = {"method": chosen[0][0] if chosen else "otsu"}
+    if chosen:
+        table[chosen[0][0]] = chosen[0][1]
+    if full_scale is not None:
+        table["full_scale"] = full_scale
+    return table
+
+
+def _run_ct(raw: dict, out: Path | None, cache: Path | None, name: str):
+    from .run import run_scene
+    from .scene import scene_from_dict
+
+    sc = scene_from_dict(raw, source=name)
+    console = _console()
+    out_dir = out or Path("out") / sc.name
+    result = run_scene(sc, cache=_cache(cache), out=out_dir, on_done=_print_stage(console))
+    console.print(_table(result.records, sc.name))
+    return result, console, out_dir
+
+
+@ct_app.command("info")
+@user_errors
+def ct_info(scan: ScanArg, shape: ShapeOpt = None, dtype: DtypeOpt = None,
+            byte_order: OrderOpt = None, spacing: SpacingOpt = None) -> None:
+    """Shape, dtype, spacing, grayscale range and Otsu's threshold of a scan.
+
+    Examples:
+
+      foamgeo ct info scan.aim
+
+      foamgeo ct info scan.raw --shape 512 512 512 --dtype uint16 --byte-order little
+        --spacing 14.4um 14.4um 14.4um
+    """
+    import numpy as np
+
+    from foamgeo.ct import read_scan
+    from foamgeo.ct.segment import threshold_value
+
+    from .scene import scene_from_dict
+
+    # the scene schema checks the options (units, dtype names, a missing file) as for a run
+    sc = scene_from_dict({"scene": {"name": "info", "outputs": ["scan"]},
+                          "scan": _scan_table(scan, shape, dtype, byte_order, spacing)},
+                         source="foamgeo ct info")
+    p = sc.params("scan")
+    try:
+        vol = read_scan(p.path, shape=p.shape, dtype=p.dtype, byte_order=p.byte_order,
+                        spacing=p.spacing)
+        otsu = threshold_value(vol, "otsu")
+    except ValueError as exc:
+        raise SceneError(scan, [("scan", scan, str(exc))]) from None
+    data = vol.data
+    print(f"{scan}\n  shape (z, y, x)  {vol.shape}\n  dtype            {vol.dtype}")
+    print(f"  spacing (z,y,x)  {[round(float(v) * 1e6, 4) for v in vol.spacing]} um")
+    print(f"  extent (z,y,x)   {[round(float(v) * 1e3, 4) for v in vol.extent]} mm")
+    print(f"  grayscale        min {data.min()}  max {data.max()}  mean {float(np.mean(data)):.6g}"
+          f"  (full scale {vol.full_scale:g})")
+    print(f"  Otsu threshold   {otsu:g} ({otsu / vol.full_scale:.3%} of full scale)")
+
+
+@ct_app.command("threshold")
+@user_errors
+def ct_threshold(
+    scan: ScanArg,
+    otsu: MethodOpts[otsu] = False,
+    value: MethodOpts[value] = None,
+    fraction: MethodOpts[fraction] = None,
+    porosity: MethodOpts[porosity] = None,
+    full_scale: MethodOpts[full_scale] = None,
+    keep_islands: Annotated[bool, typer.Option("--keep-islands", help="Do not remove islands.")] = False,
+    shape: ShapeOpt = None, dtype: DtypeOpt = None, byte_order: OrderOpt = None,
+    spacing: SpacingOpt = None, out: OutOpt = None, cache: CacheOpt = None,
+) -> None:
+    """Threshold a scan (and remove solid islands); report threshold and porosity.
+
+    Writes OUT/summary.json (threshold used, porosity, islands removed) and
+    OUT/segment/slices.png (a slice before and after).
+
+    Examples:
+
+      foamgeo ct threshold scan.aim --porosity 0.70 --out out/scan
+
+      foamgeo ct threshold slices/ --fraction 0.2 --full-scale 4095 --spacing 14.4um 14.4um 14.4um
+    """
+    segment_table = _segment_table(value, fraction, porosity, full_scale)
+    segment_table["remove_islands"] = not keep_islands
+    raw = {"scene": {"name": "ct-threshold", "outputs": ["segment"]},
+           "scan": _scan_table(scan, shape, dtype, byte_order, spacing), "segment": segment_table}
+    result, console, out_dir = _run_ct(raw, out, cache, "foamgeo ct threshold")
+    seg = result.summary["outputs"]["segment"]
+    console.print(f"threshold {seg['threshold']:g} ({seg['threshold_fraction_of_full_scale']:.2%} "
+                  f"of full scale), porosity {seg['porosity']:.4f}, "
+                  f"{seg.get('islands_removed', 0)} islands removed")
+    _print_outputs(console, out_dir, [p.name for p in result.plan])
+
+
+@study_app.command("rve")
+@user_errors
+def study_rve(
+    scan: ScanArg,
+    sides: Annotated[list[int], typer.Option("--sides", help="Cube sides in voxels (repeatable).")] = None,
+    centre: Annotated[list[str] | None, typer.Option(
+        "--centre", help="A cube centre as K,J,I voxel indices (repeatable).")] = None,
+    random: Annotated[int, typer.Option("--random", help="Also this many random centres.")] = 0,
+    tolerance: Annotated[float, typer.Option(help="Porosity tolerance (absolute).")] = 0.01,
+    otsu: MethodOpts[otsu] = False,
+    value: MethodOpts[value] = None,
+    fraction: MethodOpts[fraction] = None,
+    porosity: MethodOpts[porosity] = None,
+    full_scale: MethodOpts[full_scale] = None,
+    shape: ShapeOpt = None, dtype: DtypeOpt = None, byte_order: OrderOpt = None,
+    spacing: SpacingOpt = None, out: OutOpt = None, cache: CacheOpt = None,
+) -> None:
+    """RVE-size study: porosity of cubes of several sides at several locations (seed 003).
+
+    Thresholds and cleans the scan, then tabulates porosity against side at each centre,
+    the spread between them, sides in mean cell diameters, and the smallest side within
+    the tolerance of the bulk porosity: OUT/rve_study/rve_study.csv and .png.
+
+    Examples:
+
+      foamgeo study rve scan.aim --sides 40 --sides 60 --sides 80 --sides 100 --sides 120
+        --centre 100,100,100 --centre 300,260,240 --porosity 0.70 --out out/rve
+    """
+    centres = []
+    for text in centre or []:
+        try:
+            k, j, i = (int(v) for v in text.split(","))
+        except ValueError:
+            raise SceneError("foamgeo study rve", [("--centre", text, "expected K,J,I (3 integers)")]) from None
+        centres.append([k, j, i])
+    study = {"tolerance": tolerance, "n_random": random}
+    if sides:
+        study["sides"] = sides
+    if centres:
+        study["centres"] = centres
+    raw = {"scene": {"name": "rve-study", "outputs": ["segment", "rve_study"]},
+           "scan": _scan_table(scan, shape, dtype, byte_order, spacing),
+           "segment": _segment_table(value, fraction, porosity, full_scale), "rve_study": study}
+    result, console, out_dir = _run_ct(raw, out, cache, "foamgeo study rve")
+    s = result.summary["outputs"]["rve_study"]
+    for row in s["table"]:
+        cells = ", ".join(f"{row[k]:.4f}" for k in row if k.startswith("porosity location"))
+        console.print(f"  side {row['side (voxels)']:>4} voxels ({row['side (cells)']:.2f} cells): {cells}")
+    console.print(f"bulk porosity {s['bulk_porosity']:.4f}; smallest representative side "
+                  f"{s['smallest_side_voxels']} voxels (tolerance {tolerance})")
+    _print_outputs(console, out_dir, [p.name for p in result.plan])
+
+
 @cache_app.command("info")
 @user_errors
 def cache_info(cache: CacheOpt = None) -> None:

@@ -4,4 +4,14 @@ Each module holds one stage: its parameters model and its function. Module level
 stay light so that planning a scene loads nothing heavy.
 """
 
-from . import lattice, morphology, points, randomise, solid, voxels  # noqa: F401
+from . import (  # noqa: F401
+    lattice,
+    morphology,
+    points,
+    randomise,
+    rve,
+    scan,
+    segment,
+    solid,
+    voxels,
+)

@@ -45,7 +45,7 @@ class ScanParams(Params):
     dtype: str | None = None
     byte_order: Literal["little", "big"] | None = None
     spacing: tuple[Length, Length, Length] | None = None
-    header_bytes: NonNegativeInt = 0
+    header_bytes: NonNegativeInt | None = None
     # phantom
     voxel_size: Length = 14.4e-6  # seed 003's scanner
     supersample: Annotated[int, Field(ge=1, le=8)] = 3
@@ -99,7 +99,8 @@ def scan(params: ScanParams, *foam: Artefact) -> Artefact:
             supersample=params.supersample, blur_sigma=params.blur_sigma,
             noise_sigma=params.noise_sigma, offset=params.offset, solid_level=params.solid_level,
             dtype=params.phantom_dtype, full_scale=params.phantom_full_scale, rng=params.rng)
-        figures |= {"source": "phantom", "true_porosity": truth.porosity}
+        figures |= {"source": "phantom", "true_porosity": truth.porosity,
+                    "phantom_full_scale": params.phantom_full_scale}
     figures |= {"shape_zyx": list(vol.shape), "dtype": vol.dtype.name,
                 "spacing_um_zyx": (vol.spacing * 1e6).tolist(),
                 "min": float(np.min(vol.data)), "max": float(np.max(vol.data))}

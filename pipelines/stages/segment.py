@@ -72,8 +72,10 @@ def segment(params: SegmentParams, scan: Artefact) -> Artefact:
     from foamgeo.ct.segment import cleaned, threshold
 
     vol = CTVolume(scan.arrays["data"], scan.arrays["spacing"], scan.arrays["origin"])
+    # a 12-bit phantom in 16-bit words says so; a real scan needs full_scale given
+    full_scale = params.full_scale or scan.figures.get("phantom_full_scale")
     vox, report = threshold(vol, params.method, value=params.value, fraction=params.fraction,
-                            porosity=params.porosity, full_scale=params.full_scale)
+                            porosity=params.porosity, full_scale=full_scale)
     figures = {
         "method": params.method,
         "threshold": report.threshold,
