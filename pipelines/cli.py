@@ -363,13 +363,11 @@ DtypeOpt = Annotated[str | None, typer.Option(help="Raw only: e.g. uint16.")]
 OrderOpt = Annotated[str | None, typer.Option("--byte-order", help="Raw only: little or big.")]
 SpacingOpt = Annotated[tuple[str, str, str] | None,
                        typer.Option(help="Voxel size dz dy dx, e.g. 14.4um 14.4um 14.4um.")]
-MethodOpts = dict(
-    otsu=Annotated[bool, typer.Option("--otsu", help="Otsu's threshold (the default).")],
-    value=Annotated[float | None, typer.Option(help="Threshold in the scan's units.")],
-    fraction=Annotated[float | None, typer.Option(help="Fraction of full scale (seed 003: 0.2).")],
-    porosity=Annotated[float | None, typer.Option(help="Target porosity, e.g. 0.70.")],
-    full_scale=Annotated[float | None, typer.Option(help="Full scale, e.g. 4095 for 12-bit data.")],
-)
+OtsuOpt = Annotated[bool, typer.Option("--otsu", help="Otsu's threshold (the default).")]
+ValueOpt = Annotated[float | None, typer.Option(help="Threshold in the scan's units.")]
+FractionOpt = Annotated[float | None, typer.Option(help="Fraction of full scale (seed 003: 0.2).")]
+PorosityOpt = Annotated[float | None, typer.Option(help="Target porosity, e.g. 0.70.")]
+FullScaleOpt = Annotated[float | None, typer.Option(help="Full scale, e.g. 4095 for 12-bit data.")]
 
 
 def _scan_table(path, shape, dtype, byte_order, spacing) -> dict:
@@ -451,11 +449,11 @@ def ct_info(scan: ScanArg, shape: ShapeOpt = None, dtype: DtypeOpt = None,
 @user_errors
 def ct_threshold(
     scan: ScanArg,
-    otsu: MethodOpts[otsu] = False,
-    value: MethodOpts[value] = None,
-    fraction: MethodOpts[fraction] = None,
-    porosity: MethodOpts[porosity] = None,
-    full_scale: MethodOpts[full_scale] = None,
+    otsu: OtsuOpt = False,
+    value: ValueOpt = None,
+    fraction: FractionOpt = None,
+    porosity: PorosityOpt = None,
+    full_scale: FullScaleOpt = None,
     keep_islands: Annotated[bool, typer.Option("--keep-islands", help="Do not remove islands.")] = False,
     shape: ShapeOpt = None, dtype: DtypeOpt = None, byte_order: OrderOpt = None,
     spacing: SpacingOpt = None, out: OutOpt = None, cache: CacheOpt = None,
@@ -492,11 +490,11 @@ def study_rve(
         "--centre", help="A cube centre as K,J,I voxel indices (repeatable).")] = None,
     random: Annotated[int, typer.Option("--random", help="Also this many random centres.")] = 0,
     tolerance: Annotated[float, typer.Option(help="Porosity tolerance (absolute).")] = 0.01,
-    otsu: MethodOpts[otsu] = False,
-    value: MethodOpts[value] = None,
-    fraction: MethodOpts[fraction] = None,
-    porosity: MethodOpts[porosity] = None,
-    full_scale: MethodOpts[full_scale] = None,
+    otsu: OtsuOpt = False,
+    value: ValueOpt = None,
+    fraction: FractionOpt = None,
+    porosity: PorosityOpt = None,
+    full_scale: FullScaleOpt = None,
     shape: ShapeOpt = None, dtype: DtypeOpt = None, byte_order: OrderOpt = None,
     spacing: SpacingOpt = None, out: OutOpt = None, cache: CacheOpt = None,
 ) -> None:
@@ -516,7 +514,8 @@ def study_rve(
         try:
             k, j, i = (int(v) for v in text.split(","))
         except ValueError:
-            raise SceneError("foamgeo study rve", [("--centre", text, "expected K,J,I (3 integers)")]) from None
+            raise SceneError("foamgeo study rve",
+                             [("--centre", text, "expected K,J,I (3 integers)")]) from None
         centres.append([k, j, i])
     study = {"tolerance": tolerance, "n_random": random}
     if sides:
