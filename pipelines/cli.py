@@ -30,7 +30,8 @@ app.add_typer(cache_app, name="cache")
 
 ExecutorKind = Literal["local", "dask"]
 
-SceneArg = Annotated[str, typer.Argument(help="Scene file (TOML), or the name of a bundled scene.")]
+SceneArg = Annotated[str, typer.Argument(
+    metavar="SCENE", help="Scene file (TOML), or the name of a bundled scene.")]
 OutOpt = Annotated[Path | None, typer.Option("--out", help="Output folder [default: out/<scene name>].")]
 CacheOpt = Annotated[
     Path | None,
@@ -268,7 +269,7 @@ def demo(out: OutOpt = None, cache: CacheOpt = None) -> None:
 @app.command()
 @user_errors
 def lattice(
-    kind: Annotated[str, typer.Argument(help="weaire-phelan or kelvin.")],
+    kind: Annotated[str, typer.Argument(metavar="KIND", help="weaire-phelan or kelvin.")],
     ppi: Annotated[float | None, typer.Option(help="Pores per inch (see docs/lattices.md).")] = None,
     cell_size: Annotated[str | None, typer.Option(help="Side of one cubic period, e.g. 3mm.")] = None,
     ligament_length: Annotated[str | None, typer.Option(help="Mean ligament length, e.g. 0.707mm.")] = None,
@@ -357,7 +358,8 @@ study_app = typer.Typer(help="Studies over many cached runs.", no_args_is_help=T
 app.add_typer(ct_app, name="ct")
 app.add_typer(study_app, name="study")
 
-ScanArg = Annotated[str, typer.Argument(help="Scan: TIFF folder or file, .npy/.npz, .nrrd, .aim, or raw.")]
+ScanArg = Annotated[str, typer.Argument(
+    metavar="SCAN", help="Scan: TIFF folder or file, .npy/.npz, .nrrd, .aim, or raw.")]
 ShapeOpt = Annotated[tuple[int, int, int] | None, typer.Option(help="Raw only: nz ny nx.")]
 DtypeOpt = Annotated[str | None, typer.Option(help="Raw only: e.g. uint16.")]
 OrderOpt = Annotated[str | None, typer.Option("--byte-order", help="Raw only: little or big.")]

@@ -1,0 +1,119 @@
+"""µ-CT stages end to end: phantom or file -> segment -> RVE study and RVE material points."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from pipelines import Cache, load_scene, plan, run_scene
+
+CLI = [sys.executable, "-m", "pipelines.cli"]
+
+
+@pytest.fixture(scope="module")
+def phantom_run(tmp_path_factory):
+    d = tmp_path_factory.mktemp("ct")
+    return run_scene(load_scene("ct-phantom-rve"), cache=d / "cache", out=d / "out"), d
+
+
+def test_otsu_recovers_the_phantom_porosity(phantom_run):
+    result, _ = phantom_run
+    seg = result.summary["outputs"]["segment"]
+    # 2-3-voxel struts, blur 0.5 voxel: Otsu counts part of the blurred rim as solid, so it
+    # reads the foam a little denser than it is; 2 points of porosity is the stated bound
+    assert -0.02 < seg["porosity_error_vs_truth"] < 0
+    assert seg["full_scale"] == 4095.0  # the phantom is 12-bit, as seed 003's scans
+
+
+def test_rve_table_has_the_shape_of_seed003_table2(phantom_run):
+    result, _ = phantom_run
+    s = result.summary["outputs"]["rve_study"]
+    rows = s["table"]
+    assert [r["side (voxels)"] for r in rows] == [40, 60, 80, 100, 120]
+    assert all({"porosity location 1", "porosity location 2"} <= set(r) for r in rows)
+    largest = rows[-1]
+    for key in ("porosity location 1", "porosity location 2"):
+        assert abs(largest[key] - s["bulk_porosity"]) < 0.01   # converges to the bulk
+    assert s["smallest_side_voxels"] is not None
+    assert 15 < s["mean_cell_size_voxels"] < 35              # ~0.3 mm cells at 14.4 um
+
+
+def test_rve_points_carry_grayscale_density(phantom_run):
+    result, d = phantom_run
+    cache = Cache(d / "cache")
+    keys = result.summary["artefacts"]
+    pts = cache.load("rve_points", keys["rve_points"])
+    scan = cache.load("scan", keys["scan"])
+    seg = cache.load("segment", keys["segment"])
+    sl = tuple(slice(c - 50, c + 50) for c in (86, 86, 86))
+    mask = np.asarray(seg.arrays["mask"])[sl]
+    gray = np.asarray(scan.arrays["data"])[sl][mask].astype(float)
+    voxel = float(np.prod(scan.arrays["spacing"]))
+    assert len(pts.arrays["mass"]) == mask.sum()
+    # seed 003: density linear in grayscale, modulus scale (s / I_max)^1
+    assert np.asarray(pts.arrays["mass"]).sum() == pytest.approx(2700.0 * voxel * (gray / 4095).sum(),
+                                                                 rel=1e-12)
+    assert np.allclose(pts.arrays["scale"], gray / 4095)
+
+
+def test_a_scan_file_gives_what_the_phantom_gave_and_edits_change_the_key(phantom_run, tmp_path):
+    from foamgeo.ct import CTVolume
+    from foamgeo.ct.io import write_aim
+
+    result, d = phantom_run
+    scan = Cache(d / "cache").load("scan", result.summary["artefacts"]["scan"])
+    vol = CTVolume(np.asarray(scan.arrays["data"]).astype(np.int16), scan.arrays["spacing"],
+                   scan.arrays["origin"])
+    write_aim(tmp_path / "foam.aim", vol)
+    scene = load_scene("ct-phantom-rve").with_values(
+        {"scan.path": str(tmp_path / "foam.aim"), "segment.full_scale": 4095.0})
+    assert [p.name for p in plan(scene)][:2] == ["scan", "segment"]   # no lattice needed
+    from_file = run_scene(scene, cache=tmp_path / "c", until="segment")
+    a = from_file.summary["outputs"]["segment"]
+    b = result.summary["outputs"]["segment"]
+    assert a["porosity"] == b["porosity"] and a["threshold"] == b["threshold"]
+    key = plan(scene)[0].key
+    data = bytearray((tmp_path / "foam.aim").read_bytes())
+    data[-1] ^= 1
+    (tmp_path / "foam.aim").write_bytes(bytes(data))
+    assert plan(load_scene("ct-phantom-rve").with_values(
+        {"scan.path": str(tmp_path / "foam.aim")}))[0].key != key
+
+
+def test_porosity_mode_hits_the_target(phantom_run, tmp_path):
+    scene = load_scene("ct-phantom-rve").with_values(
+        {"segment.method": "porosity", "segment.porosity": 0.85, "segment.remove_islands": False})
+    seg = run_scene(scene, cache=phantom_run[1] / "cache", until="segment").summary["outputs"]["segment"]
+    assert abs(seg["porosity"] - 0.85) < 1e-3
+
+
+def test_ct_commands(phantom_run, tmp_path):
+    from foamgeo.ct import CTVolume
+    from foamgeo.ct.io import write_raw
+
+    result, d = phantom_run
+    scan = Cache(d / "cache").load("scan", result.summary["artefacts"]["scan"])
+    vol = CTVolume(np.asarray(scan.arrays["data"]), scan.arrays["spacing"], scan.arrays["origin"])
+    write_raw(tmp_path / "foam.raw", vol)                         # with its JSON sidecar
+    info = subprocess.run([*CLI, "ct", "info", tmp_path / "foam.raw"], capture_output=True, text=True)
+    assert info.returncode == 0 and "(174, 174, 174)" in info.stdout and "uint16" in info.stdout
+    th = subprocess.run([*CLI, "ct", "threshold", tmp_path / "foam.raw", "--porosity", "0.8",
+                         "--out", tmp_path / "th", "--cache", tmp_path / "c"],
+                        capture_output=True, text=True)
+    assert th.returncode == 0, th.stderr
+    seg = json.loads((tmp_path / "th" / "summary.json").read_text())["outputs"]["segment"]
+    assert abs(seg["porosity_thresholded"] - 0.8) < 1e-3
+    study = subprocess.run([*CLI, "study", "rve", tmp_path / "foam.raw", "--sides", "40", "--sides", "80",
+                            "--centre", "60,60,60", "--centre", "100,100,100", "--out", tmp_path / "rv",
+                            "--cache", tmp_path / "c"], capture_output=True, text=True)
+    assert study.returncode == 0, study.stderr
+    assert (tmp_path / "rv" / "rve_study" / "rve_study.csv").read_text().count("\n") == 3
+    cache = ["--cache", tmp_path / "c"]
+    for bad, words in (([*CLI, "ct", "threshold", tmp_path / "none.aim", *cache], "no scan at"),
+                       ([*CLI, "study", "rve", tmp_path / "foam.raw", "--centre", "1,2", *cache],
+                        "K,J,I"),
+                       ([*CLI, "ct", "info", tmp_path / "foam.raw", "--dtype", "uint8"], "foam.raw")):
+        r = subprocess.run(bad, capture_output=True, text=True)
+        assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr, r.stderr
