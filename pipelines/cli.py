@@ -487,9 +487,11 @@ def ct_threshold(
 @user_errors
 def study_rve(
     scan: ScanArg,
-    sides: Annotated[list[int], typer.Option("--sides", help="Cube sides in voxels (repeatable).")] = None,
+    sides: Annotated[list[int], typer.Option(
+        "--sides", help="Cube sides in voxels: --sides 40 60 80.")] = None,
     centre: Annotated[list[str] | None, typer.Option(
-        "--centre", help="A cube centre as K,J,I voxel indices (repeatable).")] = None,
+        "--centre", help="Cube centres as K,J,I voxel indices: --centres 100,100,100 300,260,240 "
+        "(or --centre K,J,I, repeated).")] = None,
     random: Annotated[int, typer.Option("--random", help="Also this many random centres.")] = 0,
     tolerance: Annotated[float, typer.Option(help="Porosity tolerance (absolute).")] = 0.01,
     otsu: OtsuOpt = False,
@@ -508,8 +510,8 @@ def study_rve(
 
     Examples:
 
-      foamgeo study rve scan.aim --sides 40 --sides 60 --sides 80 --sides 100 --sides 120
-        --centre 100,100,100 --centre 300,260,240 --porosity 0.70 --out out/rve
+      foamgeo study rve scan.aim --sides 40 60 80 100 120
+        --centres 100,100,100 300,260,240 --porosity 0.70 --out out/rve
     """
     centres = []
     for text in centre or []:
@@ -592,8 +594,32 @@ def cache_clear(
         print(f"skipped {skipped} in use by a running process")
 
 
+#: options that take several values after one flag (``--sides 40 60 80``), as users of
+#: the field write them; click options take one value each, so they are spread out here
+_MULTI = {"--sides": "--sides", "--centres": "--centre"}
+
+
+def spread_multi_values(argv: list[str]) -> list[str]:
+    """``--sides 40 60`` -> ``--sides 40 --sides 60`` (and ``--centres`` -> ``--centre``).
+
+    >>> spread_multi_values(["study", "rve", "s.aim", "--sides", "40", "60", "--out", "o"])
+    ['study', 'rve', 's.aim', '--sides', '40', '--sides', '60', '--out', 'o']
+    """
+    out, flag = [], None
+    for token in argv:
+        if token in _MULTI:
+            flag = _MULTI[token]
+            continue
+        if flag is not None and not token.startswith("-"):
+            out += [flag, token]
+            continue
+        flag = None
+        out.append(token)
+    return out
+
+
 def main() -> None:
-    app()
+    app(args=spread_multi_values(sys.argv[1:]), prog_name="foamgeo")
 
 
 if __name__ == "__main__":

@@ -105,8 +105,8 @@ def test_ct_commands(phantom_run, tmp_path):
     assert th.returncode == 0, th.stderr
     seg = json.loads((tmp_path / "th" / "summary.json").read_text())["outputs"]["segment"]
     assert abs(seg["porosity_thresholded"] - 0.8) < 1e-3
-    study = subprocess.run([*CLI, "study", "rve", tmp_path / "foam.raw", "--sides", "40", "--sides", "80",
-                            "--centre", "60,60,60", "--centre", "100,100,100", "--out", tmp_path / "rv",
+    study = subprocess.run([*CLI, "study", "rve", tmp_path / "foam.raw", "--sides", "40", "80",
+                            "--centres", "60,60,60", "100,100,100", "--out", tmp_path / "rv",
                             "--cache", tmp_path / "c"], capture_output=True, text=True)
     assert study.returncode == 0, study.stderr
     assert (tmp_path / "rv" / "rve_study" / "rve_study.csv").read_text().count("\n") == 3
