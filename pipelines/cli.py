@@ -7,6 +7,7 @@ and exit with status 2, without a traceback. Run ``foamgeo COMMAND --help`` for 
 from __future__ import annotations
 
 import functools
+import re
 import sys
 import tomllib
 from pathlib import Path
@@ -435,16 +436,24 @@ def ct_info(scan: ScanArg, shape: ShapeOpt = None, dtype: DtypeOpt = None,
     try:
         vol = read_scan(p.path, shape=p.shape, dtype=p.dtype, byte_order=p.byte_order,
                         spacing=p.spacing)
-        otsu = threshold_value(vol, "otsu")
     except ValueError as exc:
         raise SceneError(scan, [("scan", scan, str(exc))]) from None
+    try:
+        otsu = threshold_value(vol, "otsu")
+    except ValueError as exc:  # a constant scan has no Otsu threshold; the rest still helps
+        otsu, otsu_note = None, str(exc)
     data = vol.data
     print(f"{scan}\n  shape (z, y, x)  {vol.shape}\n  dtype            {vol.dtype}")
     print(f"  spacing (z,y,x)  {[round(float(v) * 1e6, 4) for v in vol.spacing]} um")
     print(f"  extent (z,y,x)   {[round(float(v) * 1e3, 4) for v in vol.extent]} mm")
     print(f"  grayscale        min {data.min()}  max {data.max()}  mean {float(np.mean(data)):.6g}"
           f"  (full scale {vol.full_scale:g})")
-    print(f"  Otsu threshold   {otsu:g} ({otsu / vol.full_scale:.3%} of full scale)")
+    if otsu is None:
+        print(f"  Otsu threshold   n/a ({otsu_note})")
+    elif vol.full_scale > 0:
+        print(f"  Otsu threshold   {otsu:g} ({otsu / vol.full_scale:.3%} of full scale)")
+    else:
+        print(f"  Otsu threshold   {otsu:g}")
 
 
 @ct_app.command("threshold")
@@ -477,9 +486,10 @@ def ct_threshold(
            "scan": _scan_table(scan, shape, dtype, byte_order, spacing), "segment": segment_table}
     result, console, out_dir = _run_ct(raw, out, cache, "foamgeo ct threshold")
     seg = result.summary["outputs"]["segment"]
-    console.print(f"threshold {seg['threshold']:g} ({seg['threshold_fraction_of_full_scale']:.2%} "
-                  f"of full scale), porosity {seg['porosity']:.4f}, "
-                  f"{seg.get('islands_removed', 0)} islands removed")
+    frac = seg["threshold_fraction_of_full_scale"]
+    console.print(f"threshold {seg['threshold']:g}"
+                  + (f" ({frac:.2%} of full scale)" if frac is not None else "")
+                  + f", porosity {seg['porosity']:.4f}, {seg.get('islands_removed', 0)} islands removed")
     _print_outputs(console, out_dir, [p.name for p in result.plan])
 
 
@@ -494,6 +504,8 @@ def study_rve(
         "(or --centre K,J,I, repeated).")] = None,
     random: Annotated[int, typer.Option("--random", help="Also this many random centres.")] = 0,
     tolerance: Annotated[float, typer.Option(help="Porosity tolerance (absolute).")] = 0.01,
+    bulk_porosity: Annotated[float | None, typer.Option(
+        help="Compare with this porosity (seed 003: the nominal 0.70) instead of the scan's.")] = None,
     otsu: OtsuOpt = False,
     value: ValueOpt = None,
     fraction: FractionOpt = None,
@@ -522,6 +534,8 @@ def study_rve(
                              [("--centre", text, "expected K,J,I (3 integers)")]) from None
         centres.append([k, j, i])
     study = {"tolerance": tolerance, "n_random": random}
+    if bulk_porosity is not None:
+        study["bulk_porosity"] = bulk_porosity
     if sides:
         study["sides"] = sides
     if centres:
@@ -535,7 +549,8 @@ def study_rve(
         cells = ", ".join(f"{row[k]:.4f}" for k in row if k.startswith("porosity location"))
         console.print(f"  side {row['side (voxels)']:>4} voxels ({row['side (cells)']:.2f} cells): {cells}")
     console.print(f"bulk porosity {s['bulk_porosity']:.4f}; smallest representative side "
-                  f"{s['smallest_side_voxels']} voxels (tolerance {tolerance})")
+                  f"{s['smallest_side_voxels']} voxels at every location, per location "
+                  f"{s['smallest_side_per_location']} (tolerance {tolerance})")
     _print_outputs(console, out_dir, [p.name for p in result.plan])
 
 
@@ -597,6 +612,7 @@ def cache_clear(
 #: options that take several values after one flag (``--sides 40 60 80``), as users of
 #: the field write them; click options take one value each, so they are spread out here
 _MULTI = {"--sides": "--sides", "--centres": "--centre"}
+_MULTI_VALUE = re.compile(r"-?\d+(,-?\d+)*")  # a side, or a K,J,I centre
 
 
 def spread_multi_values(argv: list[str]) -> list[str]:
@@ -610,7 +626,7 @@ def spread_multi_values(argv: list[str]) -> list[str]:
         if token in _MULTI:
             flag = _MULTI[token]
             continue
-        if flag is not None and not token.startswith("-"):
+        if flag is not None and _MULTI_VALUE.fullmatch(token):
             out += [flag, token]
             continue
         flag = None

@@ -540,7 +540,10 @@ def read_npz(path, *, spacing=None, origin=None, mmap: bool = True) -> CTVolume:
                 raise _fail(path, f"has no 'data' array (keys: {archive.files})")
             data = _npz_stored_member(path, zf, "data.npy") if mmap else None
             if data is None:
-                data = archive["data"]
+                try:
+                    data = archive["data"]
+                except Exception as err:  # zlib and others: a damaged compressed member
+                    raise _fail(path, f"is truncated or damaged ({type(err).__name__}: {err})") from err
             _checked_dtype(data.dtype, path)
             if spacing is None and "spacing" in archive.files:
                 spacing = archive["spacing"]
@@ -617,7 +620,10 @@ def _tiff_file(path: Path):
         except (tifffile.TiffFileError, ValueError, OSError, struct.error) as err:
             raise _fail(path, f"is truncated or not a valid TIFF ({err})") from err
         with tif:
-            _ = tif.series  # parse the pages now, with the catcher listening
+            try:
+                _ = tif.series  # parse the pages now, with the catcher listening
+            except Exception as err:  # tifffile may fail in many ways on damaged pages
+                raise _fail(path, f"is truncated or damaged ({type(err).__name__}: {err})") from err
             if catcher.messages:
                 raise _fail(path, f"is truncated or damaged ({catcher.messages[0]})")
             yield tif
@@ -629,6 +635,8 @@ def _tiff_series(tif, path: Path):
     """The first series, checked to be a grayscale volume (or one 2D slice) of a scan dtype."""
     series = tif.series[0]
     shape = tuple(series.shape)
+    if series.axes.endswith("S"):  # samples per pixel: RGB(A), not a grayscale volume
+        raise _fail(path, f"holds a colour image (axes {series.axes!r}), not a grayscale volume")
     if len(shape) not in (2, 3):
         raise _fail(path, f"holds an image of shape {shape}, not a grayscale volume (z, y, x)")
     _checked_dtype(series.dtype, path)

@@ -148,9 +148,10 @@ def _data_range(data: np.ndarray) -> tuple[float, float]:
     lo, hi = math.inf, -math.inf
     for k0, k1 in _slabs(data):
         slab = data[k0:k1]
-        lo, hi = min(lo, float(slab.min())), max(hi, float(slab.max()))
-    if not (math.isfinite(lo) and math.isfinite(hi)):
-        raise ValueError(f"volume data must be finite, got values in [{lo}, {hi}]")
+        m, M = float(slab.min()), float(slab.max())
+        if not (math.isfinite(m) and math.isfinite(M)):  # NaN in any slab shows here
+            raise ValueError(f"volume data hold NaN or inf (in z-slices {k0}-{k1 - 1})")
+        lo, hi = min(lo, m), max(hi, M)
     return lo, hi
 
 
@@ -212,7 +213,7 @@ def _above(value: float, dtype: np.dtype) -> float:
         return float(math.floor(value) + 1)
     with np.errstate(over="ignore"):
         v = dtype.type(value)
-        if v <= value:
+        if float(v) <= value:  # compare in float64 (NumPy 2 would cast value to v's dtype)
             v = np.nextafter(v, dtype.type(np.inf))
     return float(v)
 
@@ -234,7 +235,7 @@ def _solid(slab: np.ndarray, t: float, out: np.ndarray) -> None:
         return
     with np.errstate(over="ignore"):
         tf = dtype.type(t)
-        if tf < t:  # round the threshold up so that slab >= tf is slab >= t exactly
+        if float(tf) < t:  # round up (in float64) so that slab >= tf is slab >= t exactly
             tf = np.nextafter(tf, dtype.type(np.inf))
     np.greater_equal(slab, tf, out=out)
 
@@ -288,7 +289,7 @@ class ThresholdReport:
     method : {"otsu", "value", "fraction", "porosity"}
     threshold : float
         ``t`` in the data's units; solid is ``data >= t``.
-    fraction_of_full_scale : float
+    fraction_of_full_scale : float or None
         ``threshold / full_scale``.
     full_scale : float
         The full scale used (data units).
@@ -423,13 +424,16 @@ def threshold(volume: CTVolume, method: ThresholdMethod, *, value: float | None 
     t = threshold_value(volume, method, value=value, fraction=fraction, porosity=porosity,
                         full_scale=full_scale, nbins=nbins)
     data = volume.data
+    if data.dtype.kind == "f":
+        _data_range(data)  # NaN would silently count as void
     mask = np.empty(data.shape, dtype=np.bool_)
     for k0, k1 in _slabs(data):
         _solid(data[k0:k1], t, mask[k0:k1])
     n_solid = int(np.count_nonzero(mask))
     fs = volume.full_scale if full_scale is None else float(full_scale)
     requested = {"value": value, "fraction": fraction, "porosity": porosity}.get(method)
-    report = ThresholdReport(method=method, threshold=t, fraction_of_full_scale=t / fs,
+    fraction_of_fs = t / fs if fs > 0 else None  # float data with maximum <= 0 have no scale
+    report = ThresholdReport(method=method, threshold=t, fraction_of_full_scale=fraction_of_fs,
                              full_scale=fs, porosity=1.0 - n_solid / data.size, n_solid=n_solid,
                              requested=None if requested is None else float(requested))
     return Voxels(mask, volume.spacing, volume.origin), report

@@ -26,8 +26,29 @@ class RVEStudyParams(Params):
     n_random: NonNegativeInt = 0
     rng: NonNegativeInt = 0
     tolerance: Annotated[float, Field(gt=0.0, lt=1.0)] = 0.01
+    #: the porosity the cubes are compared with; default the whole scan's (seed 003: the
+    #: nominal 70 %)
+    bulk_porosity: Annotated[float, Field(gt=0.0, lt=1.0)] | None = None
     criterion: Literal["every", "mean"] = "every"
     cell_method: Literal["chord", "thickness"] = "chord"
+
+
+def smallest_per_location(porosity, sides, bulk: float, tolerance: float) -> list:
+    """Per location, the smallest side from which every larger side is within tolerance.
+
+    >>> smallest_per_location([[0.78, 0.728], [0.73, 0.698], [0.714, 0.704]], [40, 60, 120],
+    ...                       0.70, 0.02)
+    [120, 60]
+    """
+    import numpy as np
+
+    ok = np.abs(np.asarray(porosity) - bulk) <= tolerance      # (n_sides, n_locations)
+    out = []
+    for col in ok.T:
+        bad = np.flatnonzero(~col)
+        first = 0 if len(bad) == 0 else int(bad[-1]) + 1
+        out.append(int(sides[first]) if first < len(sides) else None)
+    return out
 
 
 def _csv(rows: list[dict]) -> bytes:
@@ -49,13 +70,16 @@ def rve_study(params: RVEStudyParams, segmented: Artefact) -> Artefact:
     cell = mean_cell_size(vox, method=params.cell_method)
     study = study_of(vox, params.sides, centres=params.centres, n_random=params.n_random,
                      rng=params.rng, tolerance=params.tolerance, criterion=params.criterion,
-                     cell_size=cell)
+                     cell_size=cell, bulk_porosity=params.bulk_porosity)
     rows = study.table()
     figures = {
         "bulk_porosity": study.bulk_porosity,
         "mean_cell_size_mm": cell * 1e3,
         "mean_cell_size_voxels": cell / float(vox.spacing.min()),
         "smallest_side_voxels": study.smallest_side,
+        # seed 003 concludes per location (60 voxels at one, 120 at the other)
+        "smallest_side_per_location": smallest_per_location(
+            study.porosity, study.side_voxels, study.bulk_porosity, params.tolerance),
         "tolerance": params.tolerance,
         "centres_kji": [list(map(int, c)) for c in study.centres],
         "table": rows,

@@ -1,9 +1,9 @@
 """Stage ``scan``: a µ-CT volume, read from a file or made as a phantom from the foam.
 
 With ``path`` the scan is read (TIFF stack or multi-page TIFF, NumPy, raw with a JSON
-sidecar or the options below, NRRD, Scanco AIM) and kept in its dtype. The file's size,
-modification time and a digest of its first and last MiB are part of the cache key, so an
-edited scan is read again. Without ``path`` a phantom is made from the ``randomise``
+sidecar or the options below, NRRD, Scanco AIM) and kept in its dtype. The file's
+:func:`fingerprint` (and its sidecar's) is part of the cache key, so an edited scan is read
+again. Without ``path`` a phantom is made from the ``randomise``
 stage's foam: partial-volume grayscale, blur, noise and an offset, with its true porosity
 reported (:mod:`foamgeo.ct.phantom`).
 """
@@ -21,18 +21,50 @@ from ..registry import Params, stage
 from ..units import Length
 
 
-def fingerprint(path: str) -> str:
-    """Size, mtime and a digest of the ends of a file (or of every file in a folder)."""
-    files = sorted(os.path.join(path, f) for f in os.listdir(path)) if os.path.isdir(path) else [path]
-    digest = hashlib.sha256()
-    for f in files:
-        st = os.stat(f)
-        digest.update(f"{os.path.basename(f)}:{st.st_size}:{st.st_mtime_ns}".encode())
-        with open(f, "rb") as fh:
+def _digest_file(digest, path: str, content: bool) -> None:
+    st = os.stat(path)
+    digest.update(f"{os.path.basename(path)}:{st.st_size}:{st.st_mtime_ns}".encode())
+    if not content:
+        return
+    with open(path, "rb") as fh:
+        if st.st_size <= 64 << 20:  # small files: all of it
+            digest.update(fh.read())
+        else:  # large ones: the ends (an edit that keeps size and mtime in the middle escapes)
             digest.update(fh.read(1 << 20))
-            if st.st_size > 2 << 20:
-                fh.seek(-(1 << 20), os.SEEK_END)
-                digest.update(fh.read())
+            fh.seek(-(1 << 20), os.SEEK_END)
+            digest.update(fh.read())
+
+
+def _companions(path: str) -> list[str]:
+    """Files that change how `path` reads: a raw/npy JSON sidecar, an NRRD data file."""
+    found = [path + ".json"] if os.path.isfile(path + ".json") else []
+    if path.endswith(".nhdr"):
+        with open(path, "rb") as fh:
+            for line in fh.read(1 << 16).decode("latin-1").splitlines():
+                if line.lower().startswith(("data file:", "datafile:")):
+                    name = line.split(":", 1)[1].strip()
+                    data = name if os.path.isabs(name) else os.path.join(os.path.dirname(path), name)
+                    if os.path.isfile(data):
+                        found.append(data)
+    return found
+
+
+def fingerprint(path: str) -> str:
+    """What identifies a scan on disk: names, sizes, mtimes and content (or its ends).
+
+    A TIFF folder: every .tif/.tiff slice's name, size and mtime (reading them all each
+    time a scene loads would cost as much as the scan). A file: its content (the first and
+    last MiB above 64 MiB) and those of its sidecar or NRRD data file.
+    """
+    digest = hashlib.sha256()
+    if os.path.isdir(path):
+        for name in sorted(os.listdir(path)):
+            f = os.path.join(path, name)
+            if os.path.isfile(f) and name.lower().endswith((".tif", ".tiff")):
+                _digest_file(digest, f, content=False)
+    else:
+        for f in [path, *_companions(path)]:
+            _digest_file(digest, f, content=True)
     return digest.hexdigest()[:32]
 
 

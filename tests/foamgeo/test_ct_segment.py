@@ -363,3 +363,24 @@ def test_bad_map_options(call, match):
     vol = CTVolume(np.array([[[0, 200, 400]]], np.uint16), spacing=(1e-5,) * 3)
     with pytest.raises(ValueError, match=match):
         call(vol, np.ones((1, 1, 3), bool))
+
+
+def test_review_edge_cases_float_data():
+    """NaN anywhere is refused; float32 thresholds compare exactly; non-positive floats."""
+    import numpy as np
+
+    from foamgeo.ct import CTVolume, threshold
+
+    data = np.full((40, 4, 4), np.float32(0.7))
+    # float32(0.7) = 0.69999998 < 0.7: nothing is solid at the threshold 0.7
+    assert threshold(CTVolume(data, spacing=(1e-5,) * 3), "value", value=0.7)[1].n_solid == 0
+    assert threshold(CTVolume(data, spacing=(1e-5,) * 3), "value",
+                     value=float(np.float32(0.7)))[1].n_solid == data.size
+    nan = data.copy()
+    nan[-1, 0, 0] = np.nan
+    for method, kw in (("otsu", {}), ("value", {"value": 0.5}), ("porosity", {"porosity": 0.5})):
+        with pytest.raises(ValueError, match="NaN or inf"):
+            threshold(CTVolume(nan, spacing=(1e-5,) * 3), method, **kw)
+    neg = np.where(np.arange(64).reshape(4, 4, 4) % 2, -1.0, 0.0).astype(np.float32)
+    _, report = threshold(CTVolume(neg, spacing=(1e-5,) * 3), "value", value=-0.5)
+    assert report.fraction_of_full_scale is None and report.porosity == 0.5

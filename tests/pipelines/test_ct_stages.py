@@ -117,3 +117,28 @@ def test_ct_commands(phantom_run, tmp_path):
                        ([*CLI, "ct", "info", tmp_path / "foam.raw", "--dtype", "uint8"], "foam.raw")):
         r = subprocess.run(bad, capture_output=True, text=True)
         assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr, r.stderr
+
+
+def test_sidecar_edits_change_the_key_and_folders_with_subfolders_are_fine(tmp_path):
+    from foamgeo.ct import CTVolume
+    from foamgeo.ct.io import write_raw, write_tiff_stack
+    from pipelines.stages.scan import fingerprint
+
+    vol = CTVolume(np.arange(2 * 3 * 4, dtype=np.uint16).reshape(2, 3, 4), spacing=(1e-5,) * 3)
+    write_raw(tmp_path / "s.raw", vol)
+    before = fingerprint(str(tmp_path / "s.raw"))
+    side = json.loads((tmp_path / "s.raw.json").read_text())
+    side["spacing"] = [2e-5, 2e-5, 2e-5]
+    (tmp_path / "s.raw.json").write_text(json.dumps(side))
+    assert fingerprint(str(tmp_path / "s.raw")) != before
+    write_tiff_stack(tmp_path / "stack", vol)
+    (tmp_path / "stack" / "notes").mkdir()
+    assert len(fingerprint(str(tmp_path / "stack"))) == 32
+
+
+def test_smallest_side_per_location_as_seed003_concludes():
+    from pipelines.stages.rve import smallest_per_location
+
+    # seed 003 Table 2 against its nominal 70 %, tolerance 1.5 points
+    table = [[0.787, 0.728], [0.730, 0.698], [0.732, 0.693], [0.734, 0.702], [0.714, 0.704]]
+    assert smallest_per_location(table, [40, 60, 80, 100, 120], 0.70, 0.015) == [120, 60]
