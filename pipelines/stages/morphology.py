@@ -14,6 +14,7 @@ from typing import Annotated
 from pydantic import Field
 
 from ..artefact import Artefact
+from ..figures import png_bytes, pyplot
 from ..registry import Params, stage
 
 
@@ -42,11 +43,7 @@ def _hist(ax, values_mm, bins: int, label: str) -> None:
 
 def histograms_png(lattice, bins: int, title: str) -> bytes:
     """Ligament length, and with sizes DL and DS, as in seed 000 Fig. 4."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     panels = [(lattice.ligament_lengths, "ligament length L")]
     if lattice.has_sizes:
         panels += [(lattice.strut_diameters, "ligament diameter DL"),
@@ -55,12 +52,7 @@ def histograms_png(lattice, bins: int, title: str) -> bytes:
     for ax, (values, label) in zip(axes[0], panels, strict=True):
         _hist(ax, values * 1e3, bins, label)
     axes[0][0].set_ylabel("count")
-    fig.suptitle(title)
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", metadata={"Software": None})
-    plt.close(fig)
-    return buf.getvalue()
+    return png_bytes(fig, title)
 
 
 def render_png(vertices, triangles=None, segments=None) -> bytes | None:
@@ -88,13 +80,8 @@ def render_png(vertices, triangles=None, segments=None) -> bytes | None:
     plotter.add_axes()
     image = plotter.screenshot(return_img=True)
     plotter.close()
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     buf = io.BytesIO()
-    plt.imsave(buf, image, format="png", metadata={"Software": None})
+    pyplot().imsave(buf, image, format="png", metadata={"Software": None})
     return buf.getvalue()
 
 

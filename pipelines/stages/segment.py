@@ -13,6 +13,7 @@ from typing import Annotated, Literal
 from pydantic import Field, model_validator
 
 from ..artefact import Artefact
+from ..figures import png_bytes, pyplot
 from ..registry import Params, stage
 
 
@@ -38,13 +39,7 @@ class SegmentParams(Params):
 
 def before_after_png(data, mask, spacing, title: str) -> bytes:
     """Mid z-slice of the scan beside the same slice after thresholding."""
-    import io
-
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     k = data.shape[0] // 2
     ny, nx = data.shape[1:]
     extent = (0, nx * spacing[2] * 1e3, 0, ny * spacing[1] * 1e3)
@@ -57,12 +52,7 @@ def before_after_png(data, mask, spacing, title: str) -> bytes:
     for ax in axes:
         ax.set_xlabel("x (mm)")
         ax.set_ylabel("y (mm)")
-    fig.suptitle(title)
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", metadata={"Software": None})
-    plt.close(fig)
-    return buf.getvalue()
+    return png_bytes(fig, title)
 
 
 @stage("segment", version=1, params=SegmentParams, inputs=("scan",))

@@ -7,6 +7,7 @@ from typing import Annotated
 from pydantic import Field, PositiveInt
 
 from ..artefact import Artefact
+from ..figures import png_bytes, pyplot
 from ..registry import Params, stage
 from ..scratch import scratch_dir
 from ..units import Length
@@ -24,13 +25,7 @@ class VoxelsParams(Params):
 
 def slices_png(voxels, title: str) -> bytes:
     """Three orthogonal mid-slices of a voxel mask (or its grayscale)."""
-    import io
-
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     data = voxels.grayscale if voxels.grayscale is not None else voxels.mask
     nz, ny, nx = data.shape
     dz, dy, dx = voxels.spacing * 1e3
@@ -43,12 +38,7 @@ def slices_png(voxels, title: str) -> bytes:
         ax.set_title(name)
         ax.set_xlabel(xl)
         ax.set_ylabel(yl)
-    fig.suptitle(title)
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", metadata={"Software": None})
-    plt.close(fig)
-    return buf.getvalue()
+    return png_bytes(fig, title)
 
 
 @stage("voxels", version=1, params=VoxelsParams, inputs=("randomise",))
