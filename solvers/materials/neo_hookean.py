@@ -1,0 +1,177 @@
+"""Compressible Neo-Hookean hyperelasticity (Simo & Hughes 1998), the constituent of seed 002.
+
+Stored energy, with ``J = det F``, ``b = F F^T`` and ``bbar = J^(-2/3) b``::
+
+    W = kappa/2 * ((J^2 - 1)/2 - ln J) + mu/2 * (tr(bbar) - 3)
+
+Kirchhoff stress ``tau = kappa/2 (J^2 - 1) I + mu dev(bbar)``, Cauchy ``sigma = tau / J``.
+It reduces to linear elasticity with bulk modulus ``kappa`` and shear modulus ``mu`` at
+small strain and stiffens strongly in compression (``sigma ~ 1/J`` as ``J -> 0``).
+
+``packed()`` layout: ``[kappa, mu]`` (Pa). ``STATE_SIZE = 0``.
+
+Examples
+--------
+Uniaxial strain to 90 % engineering strain with the seed 002 constants:
+
+>>> import numpy as np
+>>> from solvers.materials import neo_hookean as nh
+>>> p = nh.NeoHookeanParams.seed002()
+>>> F = np.diag([0.1, 1.0, 1.0])[None].copy()
+>>> sigma = np.empty((1, 3, 3)); status = np.zeros(1, np.int8)
+>>> nh.stress_all(F, p.initial_state(1), p.packed(), np.ones(1), sigma, status)
+>>> round(float(-sigma[0, 0, 0]) / 1e9, 2), round(nh.uniaxial_strain_traction(p, 0.9) / 1e9, 2)
+(271.06, 271.06)
+"""
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+from numba import njit, prange
+
+from ._common import checked_count, checked_real, det3
+
+__all__ = ["NeoHookeanParams", "stress_all", "uniaxial_strain_traction"]
+
+
+@dataclass(frozen=True)
+class NeoHookeanParams:
+    """Parameters of the compressible Neo-Hookean model.
+
+    Parameters
+    ----------
+    bulk_modulus : float
+        kappa, Pa, > 0.
+    shear_modulus : float
+        mu, Pa, > 0.
+    density : float
+        Mass density (reference configuration), kg/m^3, > 0.
+
+    Raises
+    ------
+    ValueError
+        Naming the field and the value, when one is out of range.
+    """
+
+    bulk_modulus: float
+    shear_modulus: float
+    density: float
+
+    STATE_SIZE: ClassVar[int] = 0
+
+    def __post_init__(self):
+        for name, unit in (("bulk_modulus", "Pa"), ("shear_modulus", "Pa"), ("density", "kg/m^3")):
+            object.__setattr__(self, name, checked_real(name, getattr(self, name), low=0.0, unit=unit))
+
+    @classmethod
+    def seed002(cls) -> "NeoHookeanParams":
+        """Seed 002, section 3.1: kappa = 10.2 GPa, mu = 7.2 GPa, rho = 1900 kg/m^3."""
+        return cls(bulk_modulus=10.2e9, shear_modulus=7.2e9, density=1900.0)
+
+    def packed(self) -> np.ndarray:
+        """Kernel parameters ``[kappa, mu]``, Pa, shape ``(2,)`` float64."""
+        return np.array([self.bulk_modulus, self.shear_modulus], dtype=np.float64)
+
+    def wave_speed(self) -> float:
+        """Longitudinal wave speed at rest sqrt((kappa + 4/3 mu) / rho), m/s, at scale 1.
+
+        The material stiffens in compression; a solver compressing it far should update
+        its time step from the current state, not from this value alone.
+        """
+        return float(np.sqrt((self.bulk_modulus + 4.0 / 3.0 * self.shear_modulus) / self.density))
+
+    def initial_state(self, n: int) -> np.ndarray:
+        """Internal variables for ``n`` points: shape ``(n, 0)`` float64 (there are none)."""
+        return np.zeros((checked_count(n), self.STATE_SIZE), dtype=np.float64)
+
+
+def uniaxial_strain_traction(params, strain):
+    """Static traction for uniaxial strain ``F = diag(1 - strain, 1, 1)``, positive in compression.
+
+    ``t = (1 - J^2) / J * (kappa/2 + 2 mu / 3 * J^(-2/3))`` with ``J = 1 - strain``. The
+    lateral area is unchanged, so this is both the Cauchy stress ``-sigma_11`` and the load
+    per initial area: the analytic curve of seed 002 Fig. 1.
+
+    Parameters
+    ----------
+    params : NeoHookeanParams
+    strain : float or array_like
+        Engineering strain, positive in compression, < 1.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        Traction, Pa (float64; a float for scalar input).
+
+    Raises
+    ------
+    ValueError
+        If ``strain`` is not finite or is ``>= 1`` (zero or negative volume).
+
+    Examples
+    --------
+    >>> p = NeoHookeanParams.seed002()
+    >>> float(uniaxial_strain_traction(p, 0.0))
+    0.0
+    """
+    e = np.asarray(strain, dtype=np.float64)
+    if not np.all(np.isfinite(e)) or np.any(e >= 1.0):
+        raise ValueError(f"strain must be finite and < 1, got {strain!r}")
+    J = 1.0 - e
+    t = (1.0 - J * J) / J * (0.5 * params.bulk_modulus + 2.0 / 3.0 * params.shear_modulus * J ** (-2.0 / 3.0))
+    return float(t) if t.ndim == 0 else t
+
+
+@njit(parallel=True, cache=True)
+def stress_all(F, state, params, scale, sigma, status):
+    """Cauchy stress of the compressible Neo-Hookean model for every point.
+
+    Parameters
+    ----------
+    F : (n, 3, 3) float64
+        Deformation gradient; read only.
+    state : (n, 0) float64
+        Unused (no internal variables).
+    params : (2,) float64
+        ``NeoHookeanParams.packed()``: ``[kappa, mu]``, Pa.
+    scale : (n,) float64
+        Per-point modulus scale; both moduli, hence the stress, are multiplied by it.
+    sigma : (n, 3, 3) float64
+        OUT: Cauchy stress, Pa, tension positive.
+    status : (n,) int8
+        In/out. Points with a nonzero status get ``sigma = 0`` and keep their status;
+        a point with ``det F <= 0`` gets status 2 (inverted) and ``sigma = 0``.
+    """
+    half_kappa = 0.5 * params[0]
+    mu = params[1]
+    n = F.shape[0]
+    for i in prange(n):
+        Fi = F[i]
+        J = det3(Fi)
+        if status[i] == 0 and J <= 0.0:
+            status[i] = 2
+        if status[i] != 0:
+            for r in range(3):
+                for c in range(3):
+                    sigma[i, r, c] = 0.0
+            continue
+        # b = F F^T, written into sigma[i] as scratch
+        for r in range(3):
+            for c in range(r, 3):
+                acc = 0.0
+                for k in range(3):
+                    acc += Fi[r, k] * Fi[c, k]
+                sigma[i, r, c] = acc
+                sigma[i, c, r] = acc
+        tr3 = (sigma[i, 0, 0] + sigma[i, 1, 1] + sigma[i, 2, 2]) / 3.0
+        mu_bar = mu * J ** (-2.0 / 3.0)
+        pk = half_kappa * (J * J - 1.0)
+        s = scale[i]
+        for r in range(3):
+            for c in range(3):
+                if r == c:
+                    tau = pk + mu_bar * (sigma[i, r, c] - tr3)
+                else:
+                    tau = mu_bar * sigma[i, r, c]
+                sigma[i, r, c] = s * (tau / J)

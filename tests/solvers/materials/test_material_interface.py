@@ -1,0 +1,88 @@
+"""All materials: the shared interface, thread-count independence, array checks."""
+
+import dataclasses
+
+import numba
+import numpy as np
+import pytest
+
+import solvers.materials as materials
+from solvers.materials import j2_plasticity, linear_elastic, neo_hookean
+from solvers.materials._common import check_arrays
+
+CASES = [
+    (linear_elastic, linear_elastic.LinearElasticParams(young_modulus=1e9, poisson_ratio=0.25, density=1e3)),
+    (neo_hookean, neo_hookean.NeoHookeanParams.seed002()),
+    (j2_plasticity, j2_plasticity.J2PlasticityParams.seed003(failure_strain=0.05)),
+]
+IDS = [m.__name__.rsplit(".", 1)[-1] for m, _ in CASES]
+
+
+def test_package_lists_the_modules():
+    assert set(materials.__all__) == {"linear_elastic", "neo_hookean", "j2_plasticity"}
+    for name in materials.__all__:
+        assert name in materials.__doc__
+
+
+@pytest.mark.parametrize("module, params", CASES, ids=IDS)
+def test_interface(module, params):
+    assert dataclasses.is_dataclass(params) and params.density > 0
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        params.density = 1.0
+    packed = params.packed()
+    assert packed.dtype == np.float64 and packed.ndim == 1
+    st = params.initial_state(3)
+    assert st.shape == (3, type(params).STATE_SIZE) and st.dtype == np.float64
+    assert params.wave_speed() > 0
+    assert callable(module.stress_all)
+
+
+@pytest.mark.parametrize("module, params", CASES, ids=IDS)
+def test_results_do_not_depend_on_thread_count(module, params):
+    rng = np.random.default_rng(20)
+    n = 300  # several 64-point blocks
+    steps = [np.eye(3) + 0.02 * rng.standard_normal((n, 3, 3)) for _ in range(6)]
+    scale = rng.uniform(0.1, 1.0, n)
+    threads = min(2, numba.config.NUMBA_NUM_THREADS)
+    before = numba.get_num_threads()
+    out = []
+    try:
+        for t in (1, threads):
+            numba.set_num_threads(t)
+            F = np.tile(np.eye(3), (n, 1, 1))
+            F[0] *= -1.0  # one inverted point
+            state = params.initial_state(n)
+            status = np.zeros(n, np.int8)
+            sigma = np.empty((n, 3, 3))
+            for dF in steps:
+                F = dF @ F
+                module.stress_all(F, state, params.packed(), scale, sigma, status)
+            out.append((sigma.copy(), state.copy(), status.copy()))
+    finally:
+        numba.set_num_threads(before)
+    for a, b in zip(out[0], out[1], strict=True):
+        assert np.array_equal(a, b)
+    assert out[0][2][0] == 2 and np.all(np.isfinite(out[0][0]))
+
+
+def test_check_arrays_names_the_bad_array():
+    n = 4
+    good = dict(
+        F=np.zeros((n, 3, 3)),
+        state=np.zeros((n, 11)),
+        params=np.zeros(6),
+        scale=np.ones(n),
+        sigma=np.zeros((n, 3, 3)),
+        status=np.zeros(n, np.int8),
+    )
+    check_arrays(*good.values(), 11)
+    for name, bad in [
+        ("status", np.zeros(n, np.int64)),
+        ("state", np.zeros((n, 2))),
+        ("scale", np.ones(n + 1)),
+        ("sigma", np.zeros((n, 3, 3), np.float32)),
+        ("F", np.zeros((n, 9))),
+        ("params", [1.0]),
+    ]:
+        with pytest.raises(ValueError, match=name):
+            check_arrays(*{**good, name: bad}.values(), 11)
