@@ -1,0 +1,87 @@
+"""MPM throughput: particle-steps per second, 3D quadratic B-spline + APIC, float64.
+
+A cube of compressible Neo-Hookean material (``solvers.materials.neo_hookean`` when present,
+else the test stand-in), 8 points per cell, with a smooth initial velocity field, at 1e5 and
+1e6 points on 1 and 2 numba threads. Prints one JSON line with the rates, the 1-to-2 thread
+scaling and the share of time per phase (stress, p2g, grid, g2p, python).
+
+Usage: ``.venv/bin/python benchmarks/mpm_throughput.py [--steps 10] [--sizes 1e5,1e6]``
+"""
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from solvers.mpm import MPMProblem, grid_for_box, lattice_points, run
+
+
+def _material():
+    try:
+        from solvers.materials import neo_hookean as mod
+
+        return "solvers.materials.neo_hookean", mod, mod.NeoHookeanParams.seed002()
+    except ImportError:
+        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "solvers" / "mpm"))
+        import _elastic_for_tests as stub
+
+        par = stub.NeoHookeanParams(density=1900.0, youngs=17.2e9, poisson=0.2)
+        return "test stand-in", stub.neo_hookean, par
+
+
+def _problem(n_points, mod, par):
+    cells = int(round((n_points / 8) ** (1 / 3)))
+    dx = 1e-3
+    side = cells * dx
+    x, vol = lattice_points((0, 0, 0), (side, side, side), dx, 2)
+    c = par.wave_speed()
+    v = 1e-3 * c * np.sin(np.pi * x / side)[:, [1, 2, 0]]
+    return MPMProblem(x=x, volume=vol, mass=vol * par.density, material=mod, material_params=par,
+                      grid=grid_for_box((-2 * dx,) * 3, (side + 2 * dx,) * 3, dx), end_time=1.0, velocity=v)
+
+
+def bench(n_points, threads, steps, mod, par):
+    prob = _problem(n_points, mod, par)
+    numba.set_num_threads(threads)
+    dt = 0.25 * prob.grid.dx / (par.wave_speed() + 2e-3 * par.wave_speed())
+    prob.end_time = 2 * dt
+    run(prob, dt=dt)  # warm-up (compile / load cache)
+    prob.end_time = steps * dt
+    best = None
+    for _ in range(2):
+        res = run(prob, dt=dt)
+        if best is None or res.wall_seconds < best.wall_seconds:
+            best = res
+    n = len(prob.x)
+    tot = sum(best.phase_seconds.values())
+    return {"points": n, "nodes": prob.grid.n_nodes, "threads": threads, "steps": best.steps,
+            "M_particle_steps_per_s": round(n * best.steps / best.wall_seconds / 1e6, 3),
+            "phase_share": {k: round(v / tot, 3) for k, v in best.phase_seconds.items()}}
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--steps", type=int, default=10)
+    ap.add_argument("--sizes", default="1e5,1e6")
+    args = ap.parse_args()
+    name, mod, par = _material()
+    rows = []
+    for size in (int(float(s)) for s in args.sizes.split(",")):
+        for t in (1, 2):
+            if t <= numba.config.NUMBA_NUM_THREADS:
+                rows.append(bench(size, t, args.steps, mod, par))
+    scaling = {}
+    for r in rows:
+        if r["threads"] == 2:
+            one = next(q for q in rows if q["points"] == r["points"] and q["threads"] == 1)
+            scaling[str(r["points"])] = round(r["M_particle_steps_per_s"] / one["M_particle_steps_per_s"], 2)
+    print(json.dumps({"benchmark": "mpm_throughput", "shape": "quadratic", "transfer": "apic",
+                      "dtype": "float64", "material": name, "results": rows, "scaling_1_to_2": scaling,
+                      "target": {"M_particle_steps_per_s_at_1e6": 12, "scaling": 1.7}}))
+
+
+if __name__ == "__main__":
+    main()

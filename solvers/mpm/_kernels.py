@@ -1,0 +1,678 @@
+"""Numba kernels of the explicit MPM step (arrays only, no allocation inside a step).
+
+Update scheme: **USL** (update stress last). One step is
+
+1. ``stress_all`` (the material) from the deformation gradient ``F`` of the previous step,
+2. :func:`p2g` -- mass, momentum (with the APIC affine term) and internal force
+   ``-V_p sigma_p . grad w_ip`` to the grid,
+3. :func:`grid_update` -- ``v_i = p_i / m_i + dt f_i / m_i``, face and plate conditions,
+   plate reactions,
+4. :func:`g2p` -- particle velocity (PIC/FLIP blend or APIC), velocity gradient
+   ``L = sum_i v_i grad w_ip^T``, ``F <- (I + dt L) F``, ``x <- x + dt sum_i w_ip v_i``,
+   energies and health checks.
+
+USL is used because it needs a single particle-to-grid pass per step (MUSL needs a second
+P2G of the updated particle momentum, USF a second grid pass before the stress), it is the
+natural partner of APIC (whose affine matrix carries the velocity gradient) and its known
+weakness -- stress from the start-of-step ``F`` -- is second order in ``dt`` for smooth
+problems, which the bar-vibration verification confirms.
+
+Race freedom of the particle-to-grid scatter: **per-thread grid copies**. ``p2g`` runs a
+``prange`` over ``nthreads`` chunks; chunk ``t`` takes a contiguous block of particles and
+scatters only into its own copy ``local[t]`` (zeroed by the same chunk), so no two
+iterations ever write the same memory. ``grid_update`` then *gathers*: a ``prange`` over
+node blocks sums the copies of each node. The price is ``nthreads`` copies of the dense
+grid (8 float64 per node) to zero and reduce each step, which is negligible at 8 points
+per cell but dominates for sparse bodies on big grids.
+
+Shape functions (``kind``), evaluated per axis in cell units ``xi = (x - origin) / dx``:
+``0`` linear tent (2 nodes), ``1`` uGIMP with particle half-length ``lp`` cells
+(``lp = 0.5 / ppc^(1/3)``, 3 nodes), ``2`` quadratic B-spline (3 nodes, C1),
+``3`` cubic B-spline (4 nodes, C2).
+
+Examples
+--------
+>>> import numpy as np
+>>> w = np.zeros((3, 4)); dw = np.zeros((3, 4))
+>>> base = weights_1d(2.3, QUADRATIC, 0.0, w, dw, 0)
+>>> int(base), round(float(w[0].sum()), 12), round(float(dw[0].sum()), 12)
+(1, 1.0, 0.0)
+"""
+
+import numpy as np
+from numba import njit, prange
+
+LINEAR, UGIMP, QUADRATIC, CUBIC = 0, 1, 2, 3
+#: Nodes per axis in the stencil of each shape function.
+STENCIL = (2, 3, 3, 4)
+#: Ghost node layers outside the physical faces (so every stencil stays inside the grid).
+GHOST = (0, 1, 1, 1)
+#: Transfers: PIC/FLIP blend (``alpha`` = FLIP fraction, 0 is PIC) or APIC.
+FLIP, APIC = 0, 1
+#: Face conditions.
+FREE, FIXED, SYMMETRY = 0, 1, 2
+#: Plate modes.
+NO_SLIP, FRICTIONLESS = 0, 1
+#: Codes returned by :func:`find_bad`.
+BAD_NONE, BAD_NAN_X, BAD_NAN_V, BAD_NAN_SIGMA, BAD_INVERTED, BAD_OUTSIDE = 0, 1, 2, 3, 4, 5
+
+
+@njit(cache=True, inline="always")
+def weights_1d(xi, kind, lp, w, dw, a):
+    """Weights ``w[a, :K]`` and derivatives ``dw[a, :K]`` (per cell) of one axis.
+
+    Parameters
+    ----------
+    xi : float
+        Particle coordinate in cell units, ``(x - origin) / dx``.
+    kind : int
+        Shape function (``LINEAR``, ``UGIMP``, ``QUADRATIC``, ``CUBIC``).
+    lp : float
+        uGIMP particle half-length in cells (ignored otherwise).
+    w, dw : (3, 4) float64 arrays, out
+        Row ``a`` receives the weights and ``d w / d xi`` of nodes ``base .. base + K - 1``.
+    a : int
+        Axis.
+
+    Returns
+    -------
+    int
+        Index of the first stencil node.
+    """
+    if kind == LINEAR:
+        b = int(np.floor(xi))
+        f = xi - b
+        w[a, 0] = 1.0 - f
+        w[a, 1] = f
+        dw[a, 0] = -1.0
+        dw[a, 1] = 1.0
+        return b
+    if kind == QUADRATIC:
+        b = int(np.floor(xi - 0.5))
+        f = xi - b
+        t0 = 1.5 - f
+        t1 = f - 1.0
+        t2 = f - 0.5
+        w[a, 0] = 0.5 * t0 * t0
+        w[a, 1] = 0.75 - t1 * t1
+        w[a, 2] = 0.5 * t2 * t2
+        dw[a, 0] = -t0
+        dw[a, 1] = -2.0 * t1
+        dw[a, 2] = t2
+        return b
+    if kind == CUBIC:
+        b = int(np.floor(xi)) - 1
+        for k in range(4):
+            d = xi - (b + k)
+            ad = abs(d)
+            if ad < 1.0:
+                w[a, k] = 0.5 * ad * ad * ad - ad * ad + 2.0 / 3.0
+                dw[a, k] = 1.5 * d * ad - 2.0 * d
+            elif ad < 2.0:
+                q = 2.0 - ad
+                w[a, k] = q * q * q / 6.0
+                dw[a, k] = -0.5 * q * q * (1.0 if d > 0 else -1.0)
+            else:
+                w[a, k] = 0.0
+                dw[a, k] = 0.0
+        return b
+    # uGIMP
+    b = int(np.floor(xi - 0.5))
+    for k in range(3):
+        d = xi - (b + k)
+        ad = abs(d)
+        sg = 1.0 if d >= 0 else -1.0
+        if ad < lp:
+            w[a, k] = 1.0 - (d * d + lp * lp) / (2.0 * lp)
+            dw[a, k] = -d / lp
+        elif ad < 1.0 - lp:
+            w[a, k] = 1.0 - ad
+            dw[a, k] = -sg
+        elif ad < 1.0 + lp:
+            q = 1.0 + lp - ad
+            w[a, k] = q * q / (4.0 * lp)
+            dw[a, k] = -sg * q / (2.0 * lp)
+        else:
+            w[a, k] = 0.0
+            dw[a, k] = 0.0
+    return b
+
+
+@njit(cache=True, inline="always")
+def _det3(f):
+    return (f[0, 0] * (f[1, 1] * f[2, 2] - f[1, 2] * f[2, 1])
+            - f[0, 1] * (f[1, 0] * f[2, 2] - f[1, 2] * f[2, 0])
+            + f[0, 2] * (f[1, 0] * f[2, 1] - f[1, 1] * f[2, 0]))
+
+
+@njit(parallel=True, cache=True)
+def p2g(x, v, C, F, mass, vol0, sigma, origin, dx, shape, kind, lp, transfer, local, wbuf, nthreads):
+    """Scatter mass, momentum and internal force into per-thread grid copies.
+
+    Parameters
+    ----------
+    x, v : (n, 3) float64
+        Positions (m) and velocities (m/s).
+    C : (n, 3, 3) float64
+        APIC affine matrix (1/s); used when ``transfer == APIC``.
+    F : (n, 3, 3) float64
+        Deformation gradient (current volume ``vol0 * det F``).
+    mass, vol0 : (n,) float64
+        Mass (kg) and reference volume (m^3).
+    sigma : (n, 3, 3) float64
+        Cauchy stress (Pa).
+    origin : (3,) float64
+        Position of node (0, 0, 0) (m).
+    dx : float
+        Cell size (m).
+    shape : (3,) int64
+        Nodes per axis.
+    kind, lp, transfer : int, float, int
+        Shape function, uGIMP half-length (cells), transfer.
+    local : (T, N, 8) float64, out
+        Per-thread grid copies: mass, momentum (3), force (3), unused.
+    wbuf : (T, 2, 3, 4) float64
+        Per-thread scratch for weights.
+    nthreads : int
+        Number of chunks (``<= T``).
+    """
+    n = x.shape[0]
+    ny = shape[1]
+    nz = shape[2]
+    nn = shape[0] * ny * nz
+    K = STENCIL[kind] if kind < 4 else 3
+    inv_dx = 1.0 / dx
+    apic = transfer == APIC
+    for t in prange(nthreads):
+        g = local[t]
+        for i in range(nn):
+            for c in range(8):
+                g[i, c] = 0.0
+        w = wbuf[t, 0]
+        dw = wbuf[t, 1]
+        lo = t * n // nthreads
+        hi = (t + 1) * n // nthreads
+        for p in range(lo, hi):
+            x0 = (x[p, 0] - origin[0]) * inv_dx
+            x1 = (x[p, 1] - origin[1]) * inv_dx
+            x2 = (x[p, 2] - origin[2]) * inv_dx
+            b0 = weights_1d(x0, kind, lp, w, dw, 0)
+            b1 = weights_1d(x1, kind, lp, w, dw, 1)
+            b2 = weights_1d(x2, kind, lp, w, dw, 2)
+            if b0 < 0 or b1 < 0 or b2 < 0 or b0 + K > shape[0] or b1 + K > ny or b2 + K > nz:
+                continue  # left the grid: g2p flags it, never write out of bounds
+            m = mass[p]
+            vp = vol0[p] * _det3(F[p])
+            s00 = vp * sigma[p, 0, 0]
+            s01 = vp * sigma[p, 0, 1]
+            s02 = vp * sigma[p, 0, 2]
+            s10 = vp * sigma[p, 1, 0]
+            s11 = vp * sigma[p, 1, 1]
+            s12 = vp * sigma[p, 1, 2]
+            s20 = vp * sigma[p, 2, 0]
+            s21 = vp * sigma[p, 2, 1]
+            s22 = vp * sigma[p, 2, 2]
+            v0 = v[p, 0]
+            v1 = v[p, 1]
+            v2 = v[p, 2]
+            if apic:
+                c00, c01, c02 = C[p, 0, 0], C[p, 0, 1], C[p, 0, 2]
+                c10, c11, c12 = C[p, 1, 0], C[p, 1, 1], C[p, 1, 2]
+                c20, c21, c22 = C[p, 2, 0], C[p, 2, 1], C[p, 2, 2]
+            else:
+                c00 = c01 = c02 = c10 = c11 = c12 = c20 = c21 = c22 = 0.0
+            for i in range(K):
+                wi = w[0, i]
+                gi = dw[0, i] * inv_dx
+                r0 = (b0 + i - x0) * dx
+                for j in range(K):
+                    wj = w[1, j]
+                    gj = dw[1, j] * inv_dx
+                    r1 = (b1 + j - x1) * dx
+                    wij = wi * wj
+                    row = ((b0 + i) * ny + (b1 + j)) * nz + b2
+                    for k in range(K):
+                        wk = w[2, k]
+                        r2 = (b2 + k - x2) * dx
+                        wt = wij * wk
+                        d0 = gi * wj * wk
+                        d1 = wi * gj * wk
+                        d2 = wij * dw[2, k] * inv_dx
+                        mw = m * wt
+                        node = row + k
+                        g[node, 0] += mw
+                        g[node, 1] += mw * (v0 + c00 * r0 + c01 * r1 + c02 * r2)
+                        g[node, 2] += mw * (v1 + c10 * r0 + c11 * r1 + c12 * r2)
+                        g[node, 3] += mw * (v2 + c20 * r0 + c21 * r1 + c22 * r2)
+                        g[node, 4] -= s00 * d0 + s01 * d1 + s02 * d2
+                        g[node, 5] -= s10 * d0 + s11 * d1 + s12 * d2
+                        g[node, 6] -= s20 * d0 + s21 * d1 + s22 * d2
+
+
+@njit(parallel=True, cache=True)
+def grid_update(local, nthreads, dt, shape, origin, dx, ghost, face_mode,
+                plate_axis, plate_side, plate_pos, plate_vel, plate_mode,
+                gmass, gv_old, gv, react):
+    """Reduce the per-thread copies, integrate node velocities, apply boundary conditions.
+
+    Parameters
+    ----------
+    local : (T, N, 8) float64
+        Per-thread copies written by :func:`p2g`.
+    nthreads : int
+        Copies in use.
+    dt : float
+        Time step (s).
+    shape, origin, dx, ghost : (3,) int64, (3,) float64, float, int
+        Grid; faces sit at node ``ghost`` and ``shape - 1 - ghost``; every node on or
+        outside a face takes that face's condition.
+    face_mode : (3, 2) int64
+        ``FREE``, ``FIXED`` (zero velocity) or ``SYMMETRY`` (zero normal velocity) per
+        axis and side (low, high).
+    plate_axis, plate_side, plate_mode : (q,) int64
+        Plate normal axis, side (+1: material on the + side, nodes with coordinate
+        ``<= plate_pos`` are behind the plate; -1 the opposite), ``NO_SLIP`` or
+        ``FRICTIONLESS``.
+    plate_pos, plate_vel : (q,) float64
+        Current plate position (m) and velocity along its axis (m/s).
+    gmass : (N,) float64, out
+        Node mass (kg).
+    gv_old, gv : (N, 3) float64, out
+        Node velocity before and after the step (m/s).
+    react : (T, q, 3) float64, out
+        Per-chunk plate reactions (N): momentum imposed on the grid / dt.
+    """
+    ny = shape[1]
+    nz = shape[2]
+    nn = shape[0] * ny * nz
+    nq = plate_axis.shape[0]
+    tol = 1e-9 * dx
+    for t in prange(nthreads):
+        for q in range(nq):
+            react[t, q, 0] = 0.0
+            react[t, q, 1] = 0.0
+            react[t, q, 2] = 0.0
+        lo = t * nn // nthreads
+        hi = (t + 1) * nn // nthreads
+        for node in range(lo, hi):
+            m = 0.0
+            p0 = p1 = p2 = f0 = f1 = f2 = 0.0
+            for s in range(nthreads):
+                m += local[s, node, 0]
+                p0 += local[s, node, 1]
+                p1 += local[s, node, 2]
+                p2 += local[s, node, 3]
+                f0 += local[s, node, 4]
+                f1 += local[s, node, 5]
+                f2 += local[s, node, 6]
+            ix = node // (ny * nz)
+            iy = (node // nz) % ny
+            iz = node % nz
+            if ghost > 0:
+                # fold the mirror image across fixed/symmetry faces (the mirrored body)
+                for a in range(3):
+                    idx = ix if a == 0 else (iy if a == 1 else iz)
+                    stride = ny * nz if a == 0 else (nz if a == 1 else 1)
+                    for side in range(2):
+                        mode = face_mode[a, side]
+                        if mode == FREE:
+                            continue
+                        if side == 0:
+                            if idx <= ghost:
+                                continue
+                            mi = 2 * ghost - idx
+                        else:
+                            if idx >= shape[a] - 1 - ghost:
+                                continue
+                            mi = 2 * (shape[a] - 1 - ghost) - idx
+                        if mi < 0 or mi >= shape[a]:
+                            continue
+                        mnode = node + (mi - idx) * stride
+                        sg0 = -1.0 if (mode == FIXED or a == 0) else 1.0
+                        sg1 = -1.0 if (mode == FIXED or a == 1) else 1.0
+                        sg2 = -1.0 if (mode == FIXED or a == 2) else 1.0
+                        for s in range(nthreads):
+                            m += local[s, mnode, 0]
+                            p0 += sg0 * local[s, mnode, 1]
+                            p1 += sg1 * local[s, mnode, 2]
+                            p2 += sg2 * local[s, mnode, 3]
+                            f0 += sg0 * local[s, mnode, 4]
+                            f1 += sg1 * local[s, mnode, 5]
+                            f2 += sg2 * local[s, mnode, 6]
+            gmass[node] = m
+            if m <= 0.0:
+                for c in range(3):
+                    gv_old[node, c] = 0.0
+                    gv[node, c] = 0.0
+                continue
+            inv_m = 1.0 / m
+            o0 = p0 * inv_m
+            o1 = p1 * inv_m
+            o2 = p2 * inv_m
+            u0 = o0 + dt * f0 * inv_m
+            u1 = o1 + dt * f1 * inv_m
+            u2 = o2 + dt * f2 * inv_m
+            for a in range(3):
+                idx = ix if a == 0 else (iy if a == 1 else iz)
+                mode = FREE
+                if idx <= ghost:
+                    mode = face_mode[a, 0]
+                if idx >= shape[a] - 1 - ghost and face_mode[a, 1] != FREE:
+                    mode = face_mode[a, 1]
+                if mode == FIXED:
+                    u0 = u1 = u2 = 0.0
+                elif mode == SYMMETRY:
+                    if a == 0:
+                        u0 = 0.0
+                    elif a == 1:
+                        u1 = 0.0
+                    else:
+                        u2 = 0.0
+            for q in range(nq):
+                a = plate_axis[q]
+                idx = ix if a == 0 else (iy if a == 1 else iz)
+                coord = origin[a] + idx * dx
+                if plate_side[q] > 0:
+                    behind = coord <= plate_pos[q] + tol
+                else:
+                    behind = coord >= plate_pos[q] - tol
+                if not behind:
+                    continue
+                b0, b1, b2 = u0, u1, u2
+                if plate_mode[q] == NO_SLIP:
+                    u0 = u1 = u2 = 0.0
+                if a == 0:
+                    u0 = plate_vel[q]
+                elif a == 1:
+                    u1 = plate_vel[q]
+                else:
+                    u2 = plate_vel[q]
+                react[t, q, 0] += m * (u0 - b0) / dt
+                react[t, q, 1] += m * (u1 - b1) / dt
+                react[t, q, 2] += m * (u2 - b2) / dt
+            gv_old[node, 0] = o0
+            gv_old[node, 1] = o1
+            gv_old[node, 2] = o2
+            gv[node, 0] = u0
+            gv[node, 1] = u1
+            gv[node, 2] = u2
+
+
+@njit(parallel=True, cache=True)
+def fill_ghosts(shape, ghost, face_mode, gv_old, gv):
+    """Ghost nodes outside fixed/symmetry faces take the mirror image of the inside velocity.
+
+    Fixed faces reflect all components with a sign change (odd extension, zero at the
+    face), symmetry faces only the normal one. Axis by axis, so corner ghosts get both
+    reflections; within one axis the writes (ghost nodes) and reads (their mirrors, not
+    ghosts along that axis) are disjoint, so the ``prange`` is race-free.
+
+    Parameters
+    ----------
+    shape : (3,) int64
+    ghost : int
+    face_mode : (3, 2) int64
+    gv_old, gv : (N, 3) float64, in/out
+    """
+    ny = shape[1]
+    nz = shape[2]
+    nn = shape[0] * ny * nz
+    if ghost == 0:
+        return
+    for a in range(3):
+        stride = ny * nz if a == 0 else (nz if a == 1 else 1)
+        na = shape[a]
+        for node in prange(nn):
+            idx = (node // stride) % na
+            for side in range(2):
+                mode = face_mode[a, side]
+                if mode == FREE:
+                    continue
+                if side == 0:
+                    if idx >= ghost:
+                        continue
+                    mi = 2 * ghost - idx
+                else:
+                    if idx <= na - 1 - ghost:
+                        continue
+                    mi = 2 * (na - 1 - ghost) - idx
+                if mi < 0 or mi >= na:
+                    continue
+                mnode = node + (mi - idx) * stride
+                for c in range(3):
+                    sg = -1.0 if (mode == FIXED or c == a) else 1.0
+                    gv[node, c] = sg * gv[mnode, c]
+                    gv_old[node, c] = sg * gv_old[mnode, c]
+
+
+@njit(parallel=True, cache=True)
+def g2p(x, v, C, F, mass, vol0, sigma, status, gv_old, gv, origin, dx, shape, ghost,
+        kind, lp, transfer, alpha, dt, wbuf, out, nthreads):
+    """Gather node velocities to the particles; update ``v``, ``C``, ``F``, ``x``.
+
+    Parameters
+    ----------
+    x, v, C, F : (n, 3), (n, 3), (n, 3, 3), (n, 3, 3) float64, in/out
+        Positions, velocities, APIC affine matrix (or velocity gradient), deformation
+        gradient.
+    mass, vol0 : (n,) float64
+        Mass (kg), reference volume (m^3).
+    sigma : (n, 3, 3) float64
+        Cauchy stress used in this step (Pa), for the stress power.
+    status : (n,) int8
+        Material status (2 = inverted counts as bad).
+    gv_old, gv : (N, 3) float64
+        Node velocity before and after the grid update.
+    origin, dx, shape, ghost : grid, see :func:`grid_update`.
+    kind, lp, transfer, alpha, dt : shape function, uGIMP half-length (cells), transfer,
+        FLIP fraction, time step (s).
+    wbuf : (T, 2, 3, 4) float64
+        Scratch.
+    out : (T, 4) float64, out
+        Per chunk: kinetic energy (J), stress work of the step ``sum V sigma:D dt`` (J),
+        max ``|v|^2`` (m^2/s^2), number of bad particles (NaN, inverted, outside the grid).
+    nthreads : int
+        Chunks.
+    """
+    n = x.shape[0]
+    ny = shape[1]
+    nz = shape[2]
+    K = STENCIL[kind] if kind < 4 else 3
+    inv_dx = 1.0 / dx
+    apic = transfer == APIC
+    if kind == QUADRATIC:
+        dinv = 4.0 * inv_dx * inv_dx
+    elif kind == CUBIC:
+        dinv = 3.0 * inv_dx * inv_dx
+    else:
+        dinv = 0.0  # linear / uGIMP: C is the velocity gradient
+    use_b = apic and dinv > 0.0
+    flip = (not apic) and alpha > 0.0
+    for t in prange(nthreads):
+        w = wbuf[t, 0]
+        dw = wbuf[t, 1]
+        ke = 0.0
+        work = 0.0
+        vmax2 = 0.0
+        nbad = 0.0
+        lo = t * n // nthreads
+        hi = (t + 1) * n // nthreads
+        for p in range(lo, hi):
+            x0 = (x[p, 0] - origin[0]) * inv_dx
+            x1 = (x[p, 1] - origin[1]) * inv_dx
+            x2 = (x[p, 2] - origin[2]) * inv_dx
+            b0 = weights_1d(x0, kind, lp, w, dw, 0)
+            b1 = weights_1d(x1, kind, lp, w, dw, 1)
+            b2 = weights_1d(x2, kind, lp, w, dw, 2)
+            if b0 < 0 or b1 < 0 or b2 < 0 or b0 + K > shape[0] or b1 + K > ny or b2 + K > nz:
+                nbad += 1.0
+                continue
+            n0 = n1 = n2 = 0.0
+            e0 = e1 = e2 = 0.0
+            l00 = l01 = l02 = l10 = l11 = l12 = l20 = l21 = l22 = 0.0
+            q00 = q01 = q02 = q10 = q11 = q12 = q20 = q21 = q22 = 0.0
+            for i in range(K):
+                wi = w[0, i]
+                gi = dw[0, i] * inv_dx
+                r0 = (b0 + i - x0) * dx
+                for j in range(K):
+                    wj = w[1, j]
+                    gj = dw[1, j] * inv_dx
+                    r1 = (b1 + j - x1) * dx
+                    wij = wi * wj
+                    row = ((b0 + i) * ny + (b1 + j)) * nz + b2
+                    for k in range(K):
+                        node = row + k
+                        wk = w[2, k]
+                        wt = wij * wk
+                        d0 = gi * wj * wk
+                        d1 = wi * gj * wk
+                        d2 = wij * dw[2, k] * inv_dx
+                        u0 = gv[node, 0]
+                        u1 = gv[node, 1]
+                        u2 = gv[node, 2]
+                        n0 += wt * u0
+                        n1 += wt * u1
+                        n2 += wt * u2
+                        if flip:
+                            e0 += wt * (u0 - gv_old[node, 0])
+                            e1 += wt * (u1 - gv_old[node, 1])
+                            e2 += wt * (u2 - gv_old[node, 2])
+                        l00 += u0 * d0
+                        l01 += u0 * d1
+                        l02 += u0 * d2
+                        l10 += u1 * d0
+                        l11 += u1 * d1
+                        l12 += u1 * d2
+                        l20 += u2 * d0
+                        l21 += u2 * d1
+                        l22 += u2 * d2
+                        if use_b:
+                            r2 = (b2 + k - x2) * dx
+                            q00 += wt * u0 * r0
+                            q01 += wt * u0 * r1
+                            q02 += wt * u0 * r2
+                            q10 += wt * u1 * r0
+                            q11 += wt * u1 * r1
+                            q12 += wt * u1 * r2
+                            q20 += wt * u2 * r0
+                            q21 += wt * u2 * r1
+                            q22 += wt * u2 * r2
+            # stress power with the stress and volume of this step
+            fp = F[p]
+            vp = vol0[p] * _det3(fp)
+            s = sigma[p]
+            work += dt * vp * (s[0, 0] * l00 + s[1, 1] * l11 + s[2, 2] * l22
+                               + 0.5 * (s[0, 1] + s[1, 0]) * (l01 + l10)
+                               + 0.5 * (s[0, 2] + s[2, 0]) * (l02 + l20)
+                               + 0.5 * (s[1, 2] + s[2, 1]) * (l12 + l21))
+            # velocity and affine matrix
+            if apic:
+                v[p, 0] = n0
+                v[p, 1] = n1
+                v[p, 2] = n2
+                if use_b:
+                    C[p, 0, 0] = q00 * dinv
+                    C[p, 0, 1] = q01 * dinv
+                    C[p, 0, 2] = q02 * dinv
+                    C[p, 1, 0] = q10 * dinv
+                    C[p, 1, 1] = q11 * dinv
+                    C[p, 1, 2] = q12 * dinv
+                    C[p, 2, 0] = q20 * dinv
+                    C[p, 2, 1] = q21 * dinv
+                    C[p, 2, 2] = q22 * dinv
+                else:
+                    C[p, 0, 0] = l00
+                    C[p, 0, 1] = l01
+                    C[p, 0, 2] = l02
+                    C[p, 1, 0] = l10
+                    C[p, 1, 1] = l11
+                    C[p, 1, 2] = l12
+                    C[p, 2, 0] = l20
+                    C[p, 2, 1] = l21
+                    C[p, 2, 2] = l22
+            elif flip:
+                v[p, 0] = alpha * (v[p, 0] + e0) + (1.0 - alpha) * n0
+                v[p, 1] = alpha * (v[p, 1] + e1) + (1.0 - alpha) * n1
+                v[p, 2] = alpha * (v[p, 2] + e2) + (1.0 - alpha) * n2
+            else:
+                v[p, 0] = n0
+                v[p, 1] = n1
+                v[p, 2] = n2
+            # positions move with the grid velocity
+            x[p, 0] += dt * n0
+            x[p, 1] += dt * n1
+            x[p, 2] += dt * n2
+            # F <- (I + dt L) F
+            for c in range(3):
+                fa = fp[0, c]
+                fb = fp[1, c]
+                fc = fp[2, c]
+                fp[0, c] = fa + dt * (l00 * fa + l01 * fb + l02 * fc)
+                fp[1, c] = fb + dt * (l10 * fa + l11 * fb + l12 * fc)
+                fp[2, c] = fc + dt * (l20 * fa + l21 * fb + l22 * fc)
+            vv = v[p, 0] * v[p, 0] + v[p, 1] * v[p, 1] + v[p, 2] * v[p, 2]
+            ke += 0.5 * mass[p] * vv
+            if vv > vmax2:
+                vmax2 = vv
+            if _bad_code(x, v, sigma, status, F, p, origin, dx, shape, ghost) != BAD_NONE:
+                nbad += 1.0
+        out[t, 0] = ke
+        out[t, 1] = work
+        out[t, 2] = vmax2
+        out[t, 3] = nbad
+
+
+@njit(cache=True, inline="always")
+def _bad_code(x, v, sigma, status, F, p, origin, dx, shape, ghost):
+    for c in range(3):
+        if not np.isfinite(x[p, c]):
+            return BAD_NAN_X
+    for c in range(3):
+        if not np.isfinite(v[p, c]):
+            return BAD_NAN_V
+    for a in range(3):
+        for b in range(3):
+            if not np.isfinite(sigma[p, a, b]):
+                return BAD_NAN_SIGMA
+    if status[p] == 2 or _det3(F[p]) <= 0.0:
+        return BAD_INVERTED
+    for c in range(3):
+        xi = (x[p, c] - origin[c]) / dx
+        if xi < ghost or xi >= shape[c] - 1 - ghost:
+            return BAD_OUTSIDE
+    return BAD_NONE
+
+
+@njit(cache=True)
+def find_bad(x, v, sigma, status, F, origin, dx, shape, ghost):
+    """The most telling bad particle and its code (``BAD_*``); ``(-1, 0)`` when all are healthy.
+
+    Priority: NaN stress, inversion, leaving the grid, NaN velocity/position; the lowest
+    index within a class.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = np.full((2, 3), 1.5); v = np.zeros((2, 3)); s = np.zeros((2, 3, 3))
+    >>> F = np.tile(np.eye(3), (2, 1, 1)); st = np.zeros(2, np.int8)
+    >>> v[1, 2] = np.nan
+    >>> find_bad(x, v, s, st, F, np.zeros(3), 1.0, np.array([4, 4, 4]), 1)
+    (1, 2)
+    """
+    # report the root cause first: a NaN stress spreads to the neighbours' x and v in one step
+    best, best_rank, best_code = -1, 99, BAD_NONE
+    for p in range(x.shape[0]):
+        code = _bad_code(x, v, sigma, status, F, p, origin, dx, shape, ghost)
+        if code != BAD_NONE:
+            nan_s = False
+            for a in range(3):
+                for b in range(3):
+                    if not np.isfinite(sigma[p, a, b]):
+                        nan_s = True
+            rank = 0 if nan_s else (1 if code == BAD_INVERTED else (2 if code == BAD_OUTSIDE else 3))
+            if nan_s:
+                code = BAD_NAN_SIGMA
+            if rank < best_rank:
+                best, best_rank, best_code = p, rank, code
+    return best, best_code
