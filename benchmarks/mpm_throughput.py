@@ -3,7 +3,10 @@
 A cube of compressible Neo-Hookean material (``solvers.materials.neo_hookean`` when present,
 else the test stand-in), 8 points per cell, with a smooth initial velocity field, at 1e5 and
 1e6 points on 1 and 2 numba threads. Prints one JSON line with the rates, the 1-to-2 thread
-scaling and the share of time per phase (stress, p2g, grid, g2p, python).
+scaling and the share of time per phase (stress, p2g, grid, g2p, python). It also times a
+trivial compute-bound ``prange`` loop on 1 and 2 threads in the same process
+(``machine_scaling_1_to_2``): when that is well below 2, the second core is busy with
+something else and the MPM scaling says nothing about the code.
 
 Usage: ``.venv/bin/python benchmarks/mpm_throughput.py [--steps 10] [--sizes 1e5,1e6]``
 """
@@ -11,10 +14,12 @@ Usage: ``.venv/bin/python benchmarks/mpm_throughput.py [--steps 10] [--sizes 1e5
 import argparse
 import json
 import sys
+import time
 from pathlib import Path
 
 import numba
 import numpy as np
+from numba import njit, prange
 
 from solvers.mpm import MPMProblem, grid_for_box, lattice_points, run
 
@@ -62,12 +67,39 @@ def bench(n_points, threads, steps, mod, par):
             "phase_share": {k: round(v / tot, 3) for k, v in best.phase_seconds.items()}}
 
 
+@njit(parallel=True, cache=True)
+def _chains(n, s):
+    acc = 0.0
+    for t in prange(n):
+        y = float(t)
+        for _ in range(2000):
+            y = y * 0.999999 + s
+        acc += y
+    return acc
+
+
+def machine_scaling():
+    """1-to-2 thread speed-up of independent scalar dependency chains (ideal: 2.0)."""
+    best = {}
+    for threads in (1, 2):
+        numba.set_num_threads(threads)
+        _chains(64, 1e-9)
+        times = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            _chains(20000, 1e-9)
+            times.append(time.perf_counter() - t0)
+        best[threads] = min(times)
+    return round(best[1] / best[2], 2)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=10)
     ap.add_argument("--sizes", default="1e5,1e6")
     args = ap.parse_args()
     name, mod, par = _material()
+    machine = machine_scaling() if numba.config.NUMBA_NUM_THREADS >= 2 else None
     rows = []
     for size in (int(float(s)) for s in args.sizes.split(",")):
         for t in (1, 2):
@@ -80,6 +112,7 @@ def main():
             scaling[str(r["points"])] = round(r["M_particle_steps_per_s"] / one["M_particle_steps_per_s"], 2)
     print(json.dumps({"benchmark": "mpm_throughput", "shape": "quadratic", "transfer": "apic",
                       "dtype": "float64", "material": name, "results": rows, "scaling_1_to_2": scaling,
+                      "machine_scaling_1_to_2": machine,
                       "target": {"M_particle_steps_per_s_at_1e6": 12, "scaling": 1.7}}))
 
 

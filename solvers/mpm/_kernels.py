@@ -25,6 +25,14 @@ node blocks sums the copies of each node. The price is ``nthreads`` copies of th
 grid (8 float64 per node) to zero and reduce each step, which is negligible at 8 points
 per cell but dominates for sparse bodies on big grids.
 
+Performance: :func:`p2g` and :func:`g2p` dispatch once per call to a kernel specialised
+for the shape function (``_p2g_quadratic`` ...; ``kind`` and the stencil width are
+compile-time constants, the weights stay in registers), use the separable form of the
+stencil sums (row factors ``w_i w_j`` applied once per row of ``K`` nodes), fuse the
+gather with the ``F`` update, the energies and the health checks, and let LLVM contract
+``a * b + c`` into FMAs (``fastmath={"contract"}``: a rounding-level change, NaN/inf
+semantics kept).
+
 Shape functions (``kind``), evaluated per axis in cell units ``xi = (x - origin) / dx``:
 ``0`` linear tent (2 nodes), ``1`` uGIMP with particle half-length ``lp`` cells
 (``lp = 0.5 / ppc^(1/3)``, 3 nodes), ``2`` quadratic B-spline (3 nodes, C1),
@@ -43,6 +51,9 @@ import numpy as np
 from numba import njit, prange
 
 LINEAR, UGIMP, QUADRATIC, CUBIC = 0, 1, 2, 3
+#: LLVM fast-math flags of the P2G/G2P kernels: only FMA contraction (a rounding change;
+#: no reassociation, NaN/inf semantics kept for the health checks).
+_FM = {"contract"}
 #: Nodes per axis in the stencil of each shape function.
 STENCIL = (2, 3, 3, 4)
 #: Ghost node layers outside the physical faces (so every stencil stays inside the grid).
@@ -145,9 +156,193 @@ def _det3(f):
             + f[0, 2] * (f[1, 0] * f[2, 1] - f[1, 1] * f[2, 0]))
 
 
-@njit(parallel=True, cache=True)
+@njit(cache=True, inline="always")
+def _cubic_1(d):
+    ad = abs(d)
+    if ad < 1.0:
+        return 0.5 * ad * ad * ad - ad * ad + 2.0 / 3.0, 1.5 * d * ad - 2.0 * d
+    if ad < 2.0:
+        q = 2.0 - ad
+        return q * q * q / 6.0, -0.5 * q * q * (1.0 if d > 0 else -1.0)
+    return 0.0, 0.0
+
+
+@njit(cache=True, inline="always")
+def _ugimp_1(d, lp):
+    ad = abs(d)
+    sg = 1.0 if d >= 0 else -1.0
+    if ad < lp:
+        return 1.0 - (d * d + lp * lp) / (2.0 * lp), -d / lp
+    if ad < 1.0 - lp:
+        return 1.0 - ad, -sg
+    if ad < 1.0 + lp:
+        q = 1.0 + lp - ad
+        return q * q / (4.0 * lp), -sg * q / (2.0 * lp)
+    return 0.0, 0.0
+
+
+@njit(cache=True)
+def _wts(kind, xi, lp):
+    """Scalar form of :func:`weights_1d`: ``(base, (w0..w3), (dw0..dw3))`` (same arithmetic).
+
+    ``kind`` is a compile-time constant in every caller (one specialised kernel per shape
+    function), so the branches below fold away and the weights stay in registers.
+    """
+    if kind == LINEAR:
+        b = int(np.floor(xi))
+        f = xi - b
+        return b, (1.0 - f, f, 0.0, 0.0), (-1.0, 1.0, 0.0, 0.0)
+    if kind == QUADRATIC:
+        b = int(np.floor(xi - 0.5))
+        f = xi - b
+        t0 = 1.5 - f
+        t1 = f - 1.0
+        t2 = f - 0.5
+        return b, (0.5 * t0 * t0, 0.75 - t1 * t1, 0.5 * t2 * t2, 0.0), (-t0, -2.0 * t1, t2, 0.0)
+    if kind == CUBIC:
+        b = int(np.floor(xi)) - 1
+        a0, d0 = _cubic_1(xi - b)
+        a1, d1 = _cubic_1(xi - (b + 1))
+        a2, d2 = _cubic_1(xi - (b + 2))
+        a3, d3 = _cubic_1(xi - (b + 3))
+        return b, (a0, a1, a2, a3), (d0, d1, d2, d3)
+    b = int(np.floor(xi - 0.5))
+    a0, d0 = _ugimp_1(xi - b, lp)
+    a1, d1 = _ugimp_1(xi - (b + 1), lp)
+    a2, d2 = _ugimp_1(xi - (b + 2), lp)
+    return b, (a0, a1, a2, 0.0), (d0, d1, d2, 0.0)
+
+
+@njit(cache=True, inline="always")
+def _det_s(f00, f01, f02, f10, f11, f12, f20, f21, f22):
+    return (f00 * (f11 * f22 - f12 * f21)
+            - f01 * (f10 * f22 - f12 * f20)
+            + f02 * (f10 * f21 - f11 * f20))
+
+
+@njit(cache=True, inline="always")
+def _p2g_chunk(kind, K, t, x, v, C, F, mass, vol0, sigma, origin, dx, shape, lp, apic, local, nthreads):
+    """P2G of chunk ``t`` into ``local[t]``; ``kind`` and ``K`` are compile-time constants.
+
+    Separable form: per stencil row ``(i, j)`` the row factors of the momentum and of the
+    force are formed once, so a node costs ``mw = m w_ij w_k``,
+    ``p += mw (q_ij + C[:, 2] r_k)`` and ``f -= w_k h_ij + g_k e_ij`` (about 20 flops).
+    """
+    n = x.shape[0]
+    ny = shape[1]
+    nz = shape[2]
+    nn = shape[0] * ny * nz
+    inv_dx = 1.0 / dx
+    g = local[t]
+    for i in range(nn):
+        for c in range(8):
+            g[i, c] = 0.0
+    lo = t * n // nthreads
+    hi = (t + 1) * n // nthreads
+    for p in range(lo, hi):
+        x0 = (x[p, 0] - origin[0]) * inv_dx
+        x1 = (x[p, 1] - origin[1]) * inv_dx
+        x2 = (x[p, 2] - origin[2]) * inv_dx
+        b0, wx, gx = _wts(kind, x0, lp)
+        b1, wy, gy = _wts(kind, x1, lp)
+        b2, wz, gz = _wts(kind, x2, lp)
+        if b0 < 0 or b1 < 0 or b2 < 0 or b0 + K > shape[0] or b1 + K > ny or b2 + K > nz:
+            continue  # left the grid: g2p flags it, never write out of bounds
+        m = mass[p]
+        vp = vol0[p] * _det_s(F[p, 0, 0], F[p, 0, 1], F[p, 0, 2], F[p, 1, 0], F[p, 1, 1], F[p, 1, 2],
+                              F[p, 2, 0], F[p, 2, 1], F[p, 2, 2])
+        # V sigma / dx: the force is -V sigma . grad w with grad w = dw / dx
+        vs = vp * inv_dx
+        s00 = vs * sigma[p, 0, 0]
+        s01 = vs * sigma[p, 0, 1]
+        s02 = vs * sigma[p, 0, 2]
+        s10 = vs * sigma[p, 1, 0]
+        s11 = vs * sigma[p, 1, 1]
+        s12 = vs * sigma[p, 1, 2]
+        s20 = vs * sigma[p, 2, 0]
+        s21 = vs * sigma[p, 2, 1]
+        s22 = vs * sigma[p, 2, 2]
+        v0 = v[p, 0]
+        v1 = v[p, 1]
+        v2 = v[p, 2]
+        if apic:
+            c00, c01, c02 = C[p, 0, 0], C[p, 0, 1], C[p, 0, 2]
+            c10, c11, c12 = C[p, 1, 0], C[p, 1, 1], C[p, 1, 2]
+            c20, c21, c22 = C[p, 2, 0], C[p, 2, 1], C[p, 2, 2]
+        else:
+            c00 = c01 = c02 = c10 = c11 = c12 = c20 = c21 = c22 = 0.0
+        for i in range(K):
+            wi = wx[i]
+            gi = gx[i]
+            r0 = (b0 + i - x0) * dx
+            a0 = v0 + c00 * r0
+            a1 = v1 + c10 * r0
+            a2 = v2 + c20 * r0
+            for j in range(K):
+                wj = wy[j]
+                gj = gy[j]
+                r1 = (b1 + j - x1) * dx
+                wij = wi * wj
+                mij = m * wij
+                gw = gi * wj
+                wg = wi * gj
+                q0 = a0 + c01 * r1
+                q1 = a1 + c11 * r1
+                q2 = a2 + c21 * r1
+                h0 = s00 * gw + s01 * wg
+                h1 = s10 * gw + s11 * wg
+                h2 = s20 * gw + s21 * wg
+                e0 = s02 * wij
+                e1 = s12 * wij
+                e2 = s22 * wij
+                row = ((b0 + i) * ny + (b1 + j)) * nz + b2
+                for k in range(K):
+                    wk = wz[k]
+                    gk = gz[k]
+                    r2 = (b2 + k - x2) * dx
+                    mw = mij * wk
+                    node = row + k
+                    g[node, 0] += mw
+                    g[node, 1] += mw * (q0 + c02 * r2)
+                    g[node, 2] += mw * (q1 + c12 * r2)
+                    g[node, 3] += mw * (q2 + c22 * r2)
+                    g[node, 4] -= wk * h0 + gk * e0
+                    g[node, 5] -= wk * h1 + gk * e1
+                    g[node, 6] -= wk * h2 + gk * e2
+
+
+@njit(parallel=True, cache=True, fastmath=_FM)
+def _p2g_linear(x, v, C, F, mass, vol0, sigma, origin, dx, shape, lp, apic, local, nthreads):
+    for t in prange(nthreads):
+        _p2g_chunk(0, 2, t, x, v, C, F, mass, vol0, sigma, origin, dx, shape, lp, apic, local, nthreads)
+
+
+@njit(parallel=True, cache=True, fastmath=_FM)
+def _p2g_ugimp(x, v, C, F, mass, vol0, sigma, origin, dx, shape, lp, apic, local, nthreads):
+    for t in prange(nthreads):
+        _p2g_chunk(1, 3, t, x, v, C, F, mass, vol0, sigma, origin, dx, shape, lp, apic, local, nthreads)
+
+
+@njit(parallel=True, cache=True, fastmath=_FM)
+def _p2g_quadratic(x, v, C, F, mass, vol0, sigma, origin, dx, shape, lp, apic, local, nthreads):
+    for t in prange(nthreads):
+        _p2g_chunk(2, 3, t, x, v, C, F, mass, vol0, sigma, origin, dx, shape, lp, apic, local, nthreads)
+
+
+@njit(parallel=True, cache=True, fastmath=_FM)
+def _p2g_cubic(x, v, C, F, mass, vol0, sigma, origin, dx, shape, lp, apic, local, nthreads):
+    for t in prange(nthreads):
+        _p2g_chunk(3, 4, t, x, v, C, F, mass, vol0, sigma, origin, dx, shape, lp, apic, local, nthreads)
+
+
+_P2G = (_p2g_linear, _p2g_ugimp, _p2g_quadratic, _p2g_cubic)
+
+
 def p2g(x, v, C, F, mass, vol0, sigma, origin, dx, shape, kind, lp, transfer, local, wbuf, nthreads):
     """Scatter mass, momentum and internal force into per-thread grid copies.
+
+    Dispatches once per call to the kernel specialised for the shape function ``kind``
+    (no per-particle branch on ``kind``; weights live in registers).
 
     Parameters
     ----------
@@ -172,81 +367,12 @@ def p2g(x, v, C, F, mass, vol0, sigma, origin, dx, shape, kind, lp, transfer, lo
     local : (T, N, 8) float64, out
         Per-thread grid copies: mass, momentum (3), force (3), unused.
     wbuf : (T, 2, 3, 4) float64
-        Per-thread scratch for weights.
+        Unused (kept for the call signature; the weights are kept in registers).
     nthreads : int
         Number of chunks (``<= T``).
     """
-    n = x.shape[0]
-    ny = shape[1]
-    nz = shape[2]
-    nn = shape[0] * ny * nz
-    K = STENCIL[kind] if kind < 4 else 3
-    inv_dx = 1.0 / dx
-    apic = transfer == APIC
-    for t in prange(nthreads):
-        g = local[t]
-        for i in range(nn):
-            for c in range(8):
-                g[i, c] = 0.0
-        w = wbuf[t, 0]
-        dw = wbuf[t, 1]
-        lo = t * n // nthreads
-        hi = (t + 1) * n // nthreads
-        for p in range(lo, hi):
-            x0 = (x[p, 0] - origin[0]) * inv_dx
-            x1 = (x[p, 1] - origin[1]) * inv_dx
-            x2 = (x[p, 2] - origin[2]) * inv_dx
-            b0 = weights_1d(x0, kind, lp, w, dw, 0)
-            b1 = weights_1d(x1, kind, lp, w, dw, 1)
-            b2 = weights_1d(x2, kind, lp, w, dw, 2)
-            if b0 < 0 or b1 < 0 or b2 < 0 or b0 + K > shape[0] or b1 + K > ny or b2 + K > nz:
-                continue  # left the grid: g2p flags it, never write out of bounds
-            m = mass[p]
-            vp = vol0[p] * _det3(F[p])
-            s00 = vp * sigma[p, 0, 0]
-            s01 = vp * sigma[p, 0, 1]
-            s02 = vp * sigma[p, 0, 2]
-            s10 = vp * sigma[p, 1, 0]
-            s11 = vp * sigma[p, 1, 1]
-            s12 = vp * sigma[p, 1, 2]
-            s20 = vp * sigma[p, 2, 0]
-            s21 = vp * sigma[p, 2, 1]
-            s22 = vp * sigma[p, 2, 2]
-            v0 = v[p, 0]
-            v1 = v[p, 1]
-            v2 = v[p, 2]
-            if apic:
-                c00, c01, c02 = C[p, 0, 0], C[p, 0, 1], C[p, 0, 2]
-                c10, c11, c12 = C[p, 1, 0], C[p, 1, 1], C[p, 1, 2]
-                c20, c21, c22 = C[p, 2, 0], C[p, 2, 1], C[p, 2, 2]
-            else:
-                c00 = c01 = c02 = c10 = c11 = c12 = c20 = c21 = c22 = 0.0
-            for i in range(K):
-                wi = w[0, i]
-                gi = dw[0, i] * inv_dx
-                r0 = (b0 + i - x0) * dx
-                for j in range(K):
-                    wj = w[1, j]
-                    gj = dw[1, j] * inv_dx
-                    r1 = (b1 + j - x1) * dx
-                    wij = wi * wj
-                    row = ((b0 + i) * ny + (b1 + j)) * nz + b2
-                    for k in range(K):
-                        wk = w[2, k]
-                        r2 = (b2 + k - x2) * dx
-                        wt = wij * wk
-                        d0 = gi * wj * wk
-                        d1 = wi * gj * wk
-                        d2 = wij * dw[2, k] * inv_dx
-                        mw = m * wt
-                        node = row + k
-                        g[node, 0] += mw
-                        g[node, 1] += mw * (v0 + c00 * r0 + c01 * r1 + c02 * r2)
-                        g[node, 2] += mw * (v1 + c10 * r0 + c11 * r1 + c12 * r2)
-                        g[node, 3] += mw * (v2 + c20 * r0 + c21 * r1 + c22 * r2)
-                        g[node, 4] -= s00 * d0 + s01 * d1 + s02 * d2
-                        g[node, 5] -= s10 * d0 + s11 * d1 + s12 * d2
-                        g[node, 6] -= s20 * d0 + s21 * d1 + s22 * d2
+    _P2G[int(kind)](x, v, C, F, mass, vol0, sigma, origin, float(dx), shape, float(lp), transfer == APIC,
+                    local, int(nthreads))
 
 
 @njit(parallel=True, cache=True)
@@ -445,10 +571,262 @@ def fill_ghosts(shape, ghost, face_mode, gv_old, gv):
                     gv_old[node, c] = sg * gv_old[mnode, c]
 
 
-@njit(parallel=True, cache=True)
+@njit(cache=True, inline="always")
+def _g2p_chunk(kind, K, t, x, v, C, F, mass, vol0, sigma, status, gv_old, gv, origin, dx, shape, ghost,
+               lp, apic, alpha, dt, out, nthreads):
+    """G2P of chunk ``t`` fused with the ``F`` update and the health checks.
+
+    ``kind`` and ``K`` are compile-time constants. Separable form: the innermost (``k``)
+    loop only forms the row sums ``A = sum_k w_k u``, ``G = sum_k dw_k u`` and
+    ``R = sum_k w_k r_k u`` (9 FMAs a node); the ``(i, j)`` factors are applied per row.
+    """
+    n = x.shape[0]
+    ny = shape[1]
+    nz = shape[2]
+    inv_dx = 1.0 / dx
+    if kind == QUADRATIC:
+        dinv = 4.0 * inv_dx * inv_dx
+    elif kind == CUBIC:
+        dinv = 3.0 * inv_dx * inv_dx
+    else:
+        dinv = 0.0  # linear / uGIMP: C is the velocity gradient
+    use_b = apic and dinv > 0.0
+    flip = (not apic) and alpha > 0.0
+    ke = 0.0
+    work = 0.0
+    vmax2 = 0.0
+    nbad = 0.0
+    lo = t * n // nthreads
+    hi = (t + 1) * n // nthreads
+    for p in range(lo, hi):
+        x0 = (x[p, 0] - origin[0]) * inv_dx
+        x1 = (x[p, 1] - origin[1]) * inv_dx
+        x2 = (x[p, 2] - origin[2]) * inv_dx
+        b0, wx, gx = _wts(kind, x0, lp)
+        b1, wy, gy = _wts(kind, x1, lp)
+        b2, wz, gz = _wts(kind, x2, lp)
+        if b0 < 0 or b1 < 0 or b2 < 0 or b0 + K > shape[0] or b1 + K > ny or b2 + K > nz:
+            nbad += 1.0
+            continue
+        # z-factors of the stencil, shared by its K*K rows
+        rz0 = (b2 - x2) * dx
+        n0 = n1 = n2 = 0.0
+        e0 = e1 = e2 = 0.0
+        l00 = l01 = l02 = l10 = l11 = l12 = l20 = l21 = l22 = 0.0
+        q00 = q01 = q02 = q10 = q11 = q12 = q20 = q21 = q22 = 0.0
+        for i in range(K):
+            wi = wx[i]
+            gi = gx[i]
+            r0 = (b0 + i - x0) * dx
+            for j in range(K):
+                wj = wy[j]
+                gj = gy[j]
+                r1 = (b1 + j - x1) * dx
+                row = ((b0 + i) * ny + (b1 + j)) * nz + b2
+                A0 = A1 = A2 = 0.0
+                G0 = G1 = G2 = 0.0
+                R0 = R1 = R2 = 0.0
+                for k in range(K):
+                    node = row + k
+                    wk = wz[k]
+                    gk = gz[k]
+                    wr = wk * (rz0 + k * dx)
+                    u0 = gv[node, 0]
+                    u1 = gv[node, 1]
+                    u2 = gv[node, 2]
+                    A0 += wk * u0
+                    A1 += wk * u1
+                    A2 += wk * u2
+                    G0 += gk * u0
+                    G1 += gk * u1
+                    G2 += gk * u2
+                    R0 += wr * u0
+                    R1 += wr * u1
+                    R2 += wr * u2
+                wij = wi * wj
+                gw = gi * wj
+                wg = wi * gj
+                n0 += wij * A0
+                n1 += wij * A1
+                n2 += wij * A2
+                if flip:
+                    D0 = D1 = D2 = 0.0
+                    for k in range(K):
+                        node = row + k
+                        wk = wz[k]
+                        D0 += wk * (gv[node, 0] - gv_old[node, 0])
+                        D1 += wk * (gv[node, 1] - gv_old[node, 1])
+                        D2 += wk * (gv[node, 2] - gv_old[node, 2])
+                    e0 += wij * D0
+                    e1 += wij * D1
+                    e2 += wij * D2
+                l00 += gw * A0
+                l01 += wg * A0
+                l02 += wij * G0
+                l10 += gw * A1
+                l11 += wg * A1
+                l12 += wij * G1
+                l20 += gw * A2
+                l21 += wg * A2
+                l22 += wij * G2
+                if use_b:
+                    w0 = wij * r0
+                    w1 = wij * r1
+                    q00 += w0 * A0
+                    q01 += w1 * A0
+                    q02 += wij * R0
+                    q10 += w0 * A1
+                    q11 += w1 * A1
+                    q12 += wij * R1
+                    q20 += w0 * A2
+                    q21 += w1 * A2
+                    q22 += wij * R2
+        l00 *= inv_dx
+        l01 *= inv_dx
+        l02 *= inv_dx
+        l10 *= inv_dx
+        l11 *= inv_dx
+        l12 *= inv_dx
+        l20 *= inv_dx
+        l21 *= inv_dx
+        l22 *= inv_dx
+        f00, f01, f02 = F[p, 0, 0], F[p, 0, 1], F[p, 0, 2]
+        f10, f11, f12 = F[p, 1, 0], F[p, 1, 1], F[p, 1, 2]
+        f20, f21, f22 = F[p, 2, 0], F[p, 2, 1], F[p, 2, 2]
+        s00, s01, s02 = sigma[p, 0, 0], sigma[p, 0, 1], sigma[p, 0, 2]
+        s10, s11, s12 = sigma[p, 1, 0], sigma[p, 1, 1], sigma[p, 1, 2]
+        s20, s21, s22 = sigma[p, 2, 0], sigma[p, 2, 1], sigma[p, 2, 2]
+        # stress power with the stress and volume of this step
+        vp = vol0[p] * _det_s(f00, f01, f02, f10, f11, f12, f20, f21, f22)
+        work += dt * vp * (s00 * l00 + s11 * l11 + s22 * l22
+                           + 0.5 * (s01 + s10) * (l01 + l10)
+                           + 0.5 * (s02 + s20) * (l02 + l20)
+                           + 0.5 * (s12 + s21) * (l12 + l21))
+        # velocity and affine matrix
+        if apic:
+            nv0, nv1, nv2 = n0, n1, n2
+            if use_b:
+                C[p, 0, 0] = q00 * dinv
+                C[p, 0, 1] = q01 * dinv
+                C[p, 0, 2] = q02 * dinv
+                C[p, 1, 0] = q10 * dinv
+                C[p, 1, 1] = q11 * dinv
+                C[p, 1, 2] = q12 * dinv
+                C[p, 2, 0] = q20 * dinv
+                C[p, 2, 1] = q21 * dinv
+                C[p, 2, 2] = q22 * dinv
+            else:
+                C[p, 0, 0] = l00
+                C[p, 0, 1] = l01
+                C[p, 0, 2] = l02
+                C[p, 1, 0] = l10
+                C[p, 1, 1] = l11
+                C[p, 1, 2] = l12
+                C[p, 2, 0] = l20
+                C[p, 2, 1] = l21
+                C[p, 2, 2] = l22
+        elif flip:
+            nv0 = alpha * (v[p, 0] + e0) + (1.0 - alpha) * n0
+            nv1 = alpha * (v[p, 1] + e1) + (1.0 - alpha) * n1
+            nv2 = alpha * (v[p, 2] + e2) + (1.0 - alpha) * n2
+        else:
+            nv0, nv1, nv2 = n0, n1, n2
+        v[p, 0] = nv0
+        v[p, 1] = nv1
+        v[p, 2] = nv2
+        # positions move with the grid velocity
+        xn0 = x[p, 0] + dt * n0
+        xn1 = x[p, 1] + dt * n1
+        xn2 = x[p, 2] + dt * n2
+        x[p, 0] = xn0
+        x[p, 1] = xn1
+        x[p, 2] = xn2
+        # F <- (I + dt L) F
+        g00 = f00 + dt * (l00 * f00 + l01 * f10 + l02 * f20)
+        g10 = f10 + dt * (l10 * f00 + l11 * f10 + l12 * f20)
+        g20 = f20 + dt * (l20 * f00 + l21 * f10 + l22 * f20)
+        g01 = f01 + dt * (l00 * f01 + l01 * f11 + l02 * f21)
+        g11 = f11 + dt * (l10 * f01 + l11 * f11 + l12 * f21)
+        g21 = f21 + dt * (l20 * f01 + l21 * f11 + l22 * f21)
+        g02 = f02 + dt * (l00 * f02 + l01 * f12 + l02 * f22)
+        g12 = f12 + dt * (l10 * f02 + l11 * f12 + l12 * f22)
+        g22 = f22 + dt * (l20 * f02 + l21 * f12 + l22 * f22)
+        F[p, 0, 0] = g00
+        F[p, 0, 1] = g01
+        F[p, 0, 2] = g02
+        F[p, 1, 0] = g10
+        F[p, 1, 1] = g11
+        F[p, 1, 2] = g12
+        F[p, 2, 0] = g20
+        F[p, 2, 1] = g21
+        F[p, 2, 2] = g22
+        vv = nv0 * nv0 + nv1 * nv1 + nv2 * nv2
+        ke += 0.5 * mass[p] * vv
+        if vv > vmax2:
+            vmax2 = vv
+        # health check (same conditions as _bad_code) on the values in registers
+        ok = (np.isfinite(xn0) and np.isfinite(xn1) and np.isfinite(xn2)
+              and np.isfinite(nv0) and np.isfinite(nv1) and np.isfinite(nv2)
+              and np.isfinite(s00) and np.isfinite(s01) and np.isfinite(s02)
+              and np.isfinite(s10) and np.isfinite(s11) and np.isfinite(s12)
+              and np.isfinite(s20) and np.isfinite(s21) and np.isfinite(s22)
+              and status[p] != 2
+              and _det_s(g00, g01, g02, g10, g11, g12, g20, g21, g22) > 0.0)
+        if ok:
+            xi0 = (xn0 - origin[0]) / dx
+            xi1 = (xn1 - origin[1]) / dx
+            xi2 = (xn2 - origin[2]) / dx
+            ok = (ghost <= xi0 < shape[0] - 1 - ghost and ghost <= xi1 < shape[1] - 1 - ghost
+                  and ghost <= xi2 < shape[2] - 1 - ghost)
+        if not ok:
+            nbad += 1.0
+    out[t, 0] = ke
+    out[t, 1] = work
+    out[t, 2] = vmax2
+    out[t, 3] = nbad
+
+
+@njit(parallel=True, cache=True, fastmath=_FM)
+def _g2p_linear(x, v, C, F, mass, vol0, sigma, status, gv_old, gv, origin, dx, shape, ghost, lp, apic,
+                alpha, dt, out, nthreads):
+    for t in prange(nthreads):
+        _g2p_chunk(0, 2, t, x, v, C, F, mass, vol0, sigma, status, gv_old, gv, origin, dx, shape, ghost,
+                   lp, apic, alpha, dt, out, nthreads)
+
+
+@njit(parallel=True, cache=True, fastmath=_FM)
+def _g2p_ugimp(x, v, C, F, mass, vol0, sigma, status, gv_old, gv, origin, dx, shape, ghost, lp, apic,
+               alpha, dt, out, nthreads):
+    for t in prange(nthreads):
+        _g2p_chunk(1, 3, t, x, v, C, F, mass, vol0, sigma, status, gv_old, gv, origin, dx, shape, ghost,
+                   lp, apic, alpha, dt, out, nthreads)
+
+
+@njit(parallel=True, cache=True, fastmath=_FM)
+def _g2p_quadratic(x, v, C, F, mass, vol0, sigma, status, gv_old, gv, origin, dx, shape, ghost, lp, apic,
+                   alpha, dt, out, nthreads):
+    for t in prange(nthreads):
+        _g2p_chunk(2, 3, t, x, v, C, F, mass, vol0, sigma, status, gv_old, gv, origin, dx, shape, ghost,
+                   lp, apic, alpha, dt, out, nthreads)
+
+
+@njit(parallel=True, cache=True, fastmath=_FM)
+def _g2p_cubic(x, v, C, F, mass, vol0, sigma, status, gv_old, gv, origin, dx, shape, ghost, lp, apic,
+               alpha, dt, out, nthreads):
+    for t in prange(nthreads):
+        _g2p_chunk(3, 4, t, x, v, C, F, mass, vol0, sigma, status, gv_old, gv, origin, dx, shape, ghost,
+                   lp, apic, alpha, dt, out, nthreads)
+
+
+_G2P = (_g2p_linear, _g2p_ugimp, _g2p_quadratic, _g2p_cubic)
+
+
 def g2p(x, v, C, F, mass, vol0, sigma, status, gv_old, gv, origin, dx, shape, ghost,
         kind, lp, transfer, alpha, dt, wbuf, out, nthreads):
     """Gather node velocities to the particles; update ``v``, ``C``, ``F``, ``x``.
+
+    Dispatches once per call to the kernel specialised for ``kind``; the gather, the
+    ``F`` update, the energies and the health checks are one pass over the particles.
 
     Parameters
     ----------
@@ -467,160 +845,15 @@ def g2p(x, v, C, F, mass, vol0, sigma, status, gv_old, gv, origin, dx, shape, gh
     kind, lp, transfer, alpha, dt : shape function, uGIMP half-length (cells), transfer,
         FLIP fraction, time step (s).
     wbuf : (T, 2, 3, 4) float64
-        Scratch.
+        Unused (kept for the call signature).
     out : (T, 4) float64, out
         Per chunk: kinetic energy (J), stress work of the step ``sum V sigma:D dt`` (J),
         max ``|v|^2`` (m^2/s^2), number of bad particles (NaN, inverted, outside the grid).
     nthreads : int
         Chunks.
     """
-    n = x.shape[0]
-    ny = shape[1]
-    nz = shape[2]
-    K = STENCIL[kind] if kind < 4 else 3
-    inv_dx = 1.0 / dx
-    apic = transfer == APIC
-    if kind == QUADRATIC:
-        dinv = 4.0 * inv_dx * inv_dx
-    elif kind == CUBIC:
-        dinv = 3.0 * inv_dx * inv_dx
-    else:
-        dinv = 0.0  # linear / uGIMP: C is the velocity gradient
-    use_b = apic and dinv > 0.0
-    flip = (not apic) and alpha > 0.0
-    for t in prange(nthreads):
-        w = wbuf[t, 0]
-        dw = wbuf[t, 1]
-        ke = 0.0
-        work = 0.0
-        vmax2 = 0.0
-        nbad = 0.0
-        lo = t * n // nthreads
-        hi = (t + 1) * n // nthreads
-        for p in range(lo, hi):
-            x0 = (x[p, 0] - origin[0]) * inv_dx
-            x1 = (x[p, 1] - origin[1]) * inv_dx
-            x2 = (x[p, 2] - origin[2]) * inv_dx
-            b0 = weights_1d(x0, kind, lp, w, dw, 0)
-            b1 = weights_1d(x1, kind, lp, w, dw, 1)
-            b2 = weights_1d(x2, kind, lp, w, dw, 2)
-            if b0 < 0 or b1 < 0 or b2 < 0 or b0 + K > shape[0] or b1 + K > ny or b2 + K > nz:
-                nbad += 1.0
-                continue
-            n0 = n1 = n2 = 0.0
-            e0 = e1 = e2 = 0.0
-            l00 = l01 = l02 = l10 = l11 = l12 = l20 = l21 = l22 = 0.0
-            q00 = q01 = q02 = q10 = q11 = q12 = q20 = q21 = q22 = 0.0
-            for i in range(K):
-                wi = w[0, i]
-                gi = dw[0, i] * inv_dx
-                r0 = (b0 + i - x0) * dx
-                for j in range(K):
-                    wj = w[1, j]
-                    gj = dw[1, j] * inv_dx
-                    r1 = (b1 + j - x1) * dx
-                    wij = wi * wj
-                    row = ((b0 + i) * ny + (b1 + j)) * nz + b2
-                    for k in range(K):
-                        node = row + k
-                        wk = w[2, k]
-                        wt = wij * wk
-                        d0 = gi * wj * wk
-                        d1 = wi * gj * wk
-                        d2 = wij * dw[2, k] * inv_dx
-                        u0 = gv[node, 0]
-                        u1 = gv[node, 1]
-                        u2 = gv[node, 2]
-                        n0 += wt * u0
-                        n1 += wt * u1
-                        n2 += wt * u2
-                        if flip:
-                            e0 += wt * (u0 - gv_old[node, 0])
-                            e1 += wt * (u1 - gv_old[node, 1])
-                            e2 += wt * (u2 - gv_old[node, 2])
-                        l00 += u0 * d0
-                        l01 += u0 * d1
-                        l02 += u0 * d2
-                        l10 += u1 * d0
-                        l11 += u1 * d1
-                        l12 += u1 * d2
-                        l20 += u2 * d0
-                        l21 += u2 * d1
-                        l22 += u2 * d2
-                        if use_b:
-                            r2 = (b2 + k - x2) * dx
-                            q00 += wt * u0 * r0
-                            q01 += wt * u0 * r1
-                            q02 += wt * u0 * r2
-                            q10 += wt * u1 * r0
-                            q11 += wt * u1 * r1
-                            q12 += wt * u1 * r2
-                            q20 += wt * u2 * r0
-                            q21 += wt * u2 * r1
-                            q22 += wt * u2 * r2
-            # stress power with the stress and volume of this step
-            fp = F[p]
-            vp = vol0[p] * _det3(fp)
-            s = sigma[p]
-            work += dt * vp * (s[0, 0] * l00 + s[1, 1] * l11 + s[2, 2] * l22
-                               + 0.5 * (s[0, 1] + s[1, 0]) * (l01 + l10)
-                               + 0.5 * (s[0, 2] + s[2, 0]) * (l02 + l20)
-                               + 0.5 * (s[1, 2] + s[2, 1]) * (l12 + l21))
-            # velocity and affine matrix
-            if apic:
-                v[p, 0] = n0
-                v[p, 1] = n1
-                v[p, 2] = n2
-                if use_b:
-                    C[p, 0, 0] = q00 * dinv
-                    C[p, 0, 1] = q01 * dinv
-                    C[p, 0, 2] = q02 * dinv
-                    C[p, 1, 0] = q10 * dinv
-                    C[p, 1, 1] = q11 * dinv
-                    C[p, 1, 2] = q12 * dinv
-                    C[p, 2, 0] = q20 * dinv
-                    C[p, 2, 1] = q21 * dinv
-                    C[p, 2, 2] = q22 * dinv
-                else:
-                    C[p, 0, 0] = l00
-                    C[p, 0, 1] = l01
-                    C[p, 0, 2] = l02
-                    C[p, 1, 0] = l10
-                    C[p, 1, 1] = l11
-                    C[p, 1, 2] = l12
-                    C[p, 2, 0] = l20
-                    C[p, 2, 1] = l21
-                    C[p, 2, 2] = l22
-            elif flip:
-                v[p, 0] = alpha * (v[p, 0] + e0) + (1.0 - alpha) * n0
-                v[p, 1] = alpha * (v[p, 1] + e1) + (1.0 - alpha) * n1
-                v[p, 2] = alpha * (v[p, 2] + e2) + (1.0 - alpha) * n2
-            else:
-                v[p, 0] = n0
-                v[p, 1] = n1
-                v[p, 2] = n2
-            # positions move with the grid velocity
-            x[p, 0] += dt * n0
-            x[p, 1] += dt * n1
-            x[p, 2] += dt * n2
-            # F <- (I + dt L) F
-            for c in range(3):
-                fa = fp[0, c]
-                fb = fp[1, c]
-                fc = fp[2, c]
-                fp[0, c] = fa + dt * (l00 * fa + l01 * fb + l02 * fc)
-                fp[1, c] = fb + dt * (l10 * fa + l11 * fb + l12 * fc)
-                fp[2, c] = fc + dt * (l20 * fa + l21 * fb + l22 * fc)
-            vv = v[p, 0] * v[p, 0] + v[p, 1] * v[p, 1] + v[p, 2] * v[p, 2]
-            ke += 0.5 * mass[p] * vv
-            if vv > vmax2:
-                vmax2 = vv
-            if _bad_code(x, v, sigma, status, F, p, origin, dx, shape, ghost) != BAD_NONE:
-                nbad += 1.0
-        out[t, 0] = ke
-        out[t, 1] = work
-        out[t, 2] = vmax2
-        out[t, 3] = nbad
+    _G2P[int(kind)](x, v, C, F, mass, vol0, sigma, status, gv_old, gv, origin, float(dx), shape, int(ghost),
+                    float(lp), transfer == APIC, float(alpha), float(dt), out, int(nthreads))
 
 
 @njit(cache=True, inline="always")
