@@ -269,6 +269,25 @@ def demo(out: OutOpt = None, cache: CacheOpt = None) -> None:
 
 @app.command()
 @user_errors
+def verify(
+    quick: Annotated[bool, typer.Option("--quick", help="Small resolutions (under a minute).")] = False,
+    out: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("out/verify"),
+) -> None:
+    """Run the MPM verification suite; write verification.csv/.json and error_vs_time.png.
+
+    Example:
+
+      foamgeo verify --quick --out out/verify
+    """
+    from .verify import run_suite, write_outputs
+
+    rows = run_suite(quick, log=lambda line: print(line, file=sys.stderr, flush=True))
+    for path in write_outputs(rows, out):
+        print(path)
+
+
+@app.command()
+@user_errors
 def lattice(
     kind: Annotated[str, typer.Argument(metavar="KIND", help="weaire-phelan or kelvin.")],
     ppi: Annotated[float | None, typer.Option(help="Pores per inch (see docs/lattices.md).")] = None,

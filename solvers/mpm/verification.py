@@ -1,4 +1,7 @@
-"""MPM verification: axial vibration of a fixed-free elastic bar.
+"""MPM verification: a fixed-free elastic bar, Neo-Hookean piston compression, colliding spheres.
+
+Bar vibration (below); :func:`neo_hookean_compression` (seed 002, section 3.1) and
+:func:`sphere_collision` are documented with their functions and in docs/mpm.md.
 
 The first mode of a bar of length ``L``, fixed at x = 0 and free at x = L::
 
@@ -25,6 +28,7 @@ import time
 
 import numpy as np
 
+from .boundary import RigidPlate
 from .run import MPMProblem, grid_for_box, lattice_points, run
 
 
@@ -112,3 +116,349 @@ def bar_vibration_study(material, material_params, resolutions=(8, 16, 32, 64), 
             r["order"] = float("nan")
         rows.append(r)
     return rows
+
+
+# ---------------------------------------------------------------------------------------
+# (b) uniaxial-strain compression of a Neo-Hookean block (seed 002, section 3.1)
+# ---------------------------------------------------------------------------------------
+
+def _observed_orders(rows, key="resolution"):
+    """Set ``order = log(e_prev / e) / log(n / n_prev)`` on each row (``nan`` for the first)."""
+    for i, r in enumerate(rows):
+        if i == 0 or not (r["error"] > 0 and rows[i - 1]["error"] > 0):
+            r["order"] = float("nan")
+        else:
+            p = rows[i - 1]
+            r["order"] = math.log(p["error"] / r["error"]) / math.log(r[key] / p[key])
+    return rows
+
+
+def _tangent_wave_speed(params, strain):
+    """Lagrangian P-wave speed ``sqrt(dt/de / rho0)`` (m/s) of uniaxial strain at ``strain``."""
+    from solvers.materials.neo_hookean import uniaxial_strain_traction
+
+    h = 1e-6
+    e = np.asarray(strain, float)
+    lo = np.maximum(e - h, 0.0)
+    k = (uniaxial_strain_traction(params, e + h) - uniaxial_strain_traction(params, lo)) / (e + h - lo)
+    return np.sqrt(k / params.density)
+
+
+def neo_hookean_compression(cells, *, params=None, strain_max=0.9, speed_fraction=0.03, height=1e-3,
+                            shape_function="quadratic", transfer="apic", per_axis=2, lateral_cells=1,
+                            ramp_periods=2.0, dt_safety=0.3, strains=None, plate_mode="frictionless",
+                            overshoot_cells=0.0):
+    """Uniaxial-strain piston compression of a Neo-Hookean block, traction against the analytic curve.
+
+    A block ``height`` tall and ``lateral_cells`` cells wide with symmetry planes on its four
+    lateral faces (so the strain is uniaxial), a fixed bottom face, and a rigid plate on top
+    moving down at ``speed_fraction`` times the initial P-wave speed ``c0``. The plate
+    velocity is ramped linearly over ``ramp_periods`` round trips of the initial wave,
+    ``t_ramp = ramp_periods * 2 height / c0`` (a ramp over whole periods of the first
+    mode leaves almost no ringing; the strain at the end of the default ramp is
+    ``2 * speed_fraction * ramp_periods`` = 0.12). The run stops at ``strain_max``.
+
+    The traction is ``-reaction_z / A`` (Pa, positive in compression) with ``A`` the
+    lateral area, recorded every step against the engineering strain ``(plate
+    displacement) / height``. At each check strain ``e`` it is averaged over a trailing
+    window of one wave round trip at that strain (strain width ``2 speed_fraction c0 /
+    c_L(e)``, ``c_L`` the tangent Lagrangian wave speed), and the analytic traction
+    :func:`~solvers.materials.neo_hookean.uniaxial_strain_traction` is averaged over the
+    same samples, so the averaging adds no bias on the curved reference.
+
+    Parameters
+    ----------
+    cells : int
+        Cells over the block height.
+    params : NeoHookeanParams, optional
+        Seed 002's constants by default.
+    strain_max : float
+        Final engineering strain (0.9: seed 002's 90 %).
+    speed_fraction : float
+        Piston speed over ``c0`` (seed 002: 0.03).
+    height : float
+        Block height (m); the lateral size is ``lateral_cells * height / cells``.
+    shape_function, transfer : str
+        As in :class:`~solvers.mpm.run.MPMProblem`.
+    per_axis : int
+        Points per cell along each axis.
+    lateral_cells : int
+        Cells across the block (symmetry faces make the result independent of it).
+    ramp_periods : float
+        Plate velocity ramp, in round trips ``2 height / c0``.
+    dt_safety : float
+        Time step factor ``k``.
+    strains : sequence of float, optional
+        Check strains; by default 0.3, 0.6, 0.9 of those <= ``strain_max`` and at least
+        ``strain_max`` itself.
+    plate_mode : str
+        ``"frictionless"`` or ``"no_slip"`` (equivalent here: there is no lateral motion).
+    overshoot_cells : float
+        Drive the plate this many cells past ``strain_max`` (0 by default).
+
+    Notes
+    -----
+    The plate condition acts on grid nodes at or behind the plate, so between two nodes
+    the material near the plate lags it: the specimen shortens about one cell less than
+    the plate travels (``plate_lag_cells``), a first-order error in ``dx`` that dominates
+    at large strain, where few cells span the compressed block (90 % of 64 cells leaves
+    6.4 cells).
+
+    Returns
+    -------
+    dict
+        ``case``, ``resolution`` (= cells), ``error`` (relative traction error at the
+        largest check strain, strain = plate travel / height as in seed 002), ``errors``
+        (``{strain: relative error}``), ``signed`` (signed), ``volume_strain_errors``
+        (diagnostic: the same with the specimen's volume strain ``1 - V / V0`` instead of
+        the plate travel), ``plate_lag_cells`` (plate travel minus specimen shortening at
+        the largest check strain, in cells), ``reached_strain`` (specimen volume strain at
+        the end), ``strain`` (volume strain), ``plate_strain`` and ``traction`` (per-step
+        curves, Pa), ``wall_seconds``, ``steps``, ``points``, ``t_ramp`` (s), ``failure``
+        (``None`` or the run's error message).
+
+    Examples
+    --------
+    >>> from solvers.mpm.verification import neo_hookean_compression
+    >>> r = neo_hookean_compression(8, strain_max=0.3)
+    >>> round(r["errors"][0.3], 2)  # the plate acts on grid nodes: first order in dx
+    0.26
+    """
+    from solvers.materials import neo_hookean as nh
+
+    if not (isinstance(cells, int | np.integer) and cells >= 2):
+        raise ValueError(f"cells must be an int >= 2, got {cells!r}")
+    if not 0.0 < strain_max < 0.99:
+        raise ValueError(f"strain_max must be in (0, 0.99), got {strain_max!r}")
+    if not 0.0 < speed_fraction < 1.0:
+        raise ValueError(f"speed_fraction must be in (0, 1), got {speed_fraction!r}")
+    par = params or nh.NeoHookeanParams.seed002()
+    if strains is None:
+        strains = [e for e in (0.3, 0.6, 0.9) if e <= strain_max + 1e-12] or [strain_max]
+    strains = sorted(float(e) for e in strains)
+    if strains[-1] > strain_max + 1e-12:
+        raise ValueError(f"strains {strains} exceed strain_max = {strain_max}")
+    dx = height / cells
+    w = lateral_cells * dx
+    x, vol = lattice_points((0.0, 0.0, 0.0), (w, w, height), dx, per_axis)
+    rho = float(par.density)
+    c0 = float(par.wave_speed())
+    vp = speed_fraction * c0
+    t_ramp = ramp_periods * 2.0 * height / c0
+    # the plate leads the specimen by ~1 cell (see the module notes): drive it past strain_max
+    plate_max = min(strain_max + overshoot_cells * dx / height, 0.99)
+    t_end = plate_max * height / vp + 0.5 * t_ramp
+    if plate_max * height < 0.5 * vp * t_ramp:
+        t_end = math.sqrt(2.0 * plate_max * height * t_ramp / vp)
+    plate = RigidPlate(axis=2, position=height, side=-1, velocity=-vp, t_ramp=t_ramp, mode=plate_mode)
+    prob = MPMProblem(
+        x=x, volume=vol, mass=vol * rho, material=nh, material_params=par,
+        grid=grid_for_box((0.0, 0.0, 0.0), (w, w, height + 2 * dx), dx, shape_function),
+        end_time=t_end, faces=(("symmetry", "symmetry"), ("symmetry", "symmetry"), ("fixed", "free")),
+        plates=(plate,), shape_function=shape_function, transfer=transfer,
+        points_per_cell=float(per_axis**3), dt_safety=dt_safety,
+        output_interval=1e-6 * t_end,  # below dt: every step is recorded
+    )
+    v_total = float(vol.sum())
+    spec = []
+
+    def specimen(t, st):  # engineering strain of the specimen: 1 - current / initial volume
+        spec.append(1.0 - float(np.dot(st.volume0, np.linalg.det(st.F))) / v_total)
+
+    failure = None
+    t0 = time.perf_counter()
+    try:
+        res = run(prob, progress=specimen)
+        rz, pos = res.reactions[:, 0, 2], res.plate_position[:, 0]
+        steps = res.steps
+    except RuntimeError as exc:  # report how far it got, do not hide it
+        failure = str(exc)
+        rz = pos = np.full(1, height)
+        steps = 0
+    sec = time.perf_counter() - t0
+    plate_strain = (height - pos) / height
+    spec_strain = np.asarray(spec[: len(plate_strain)])
+    traction = -rz / (w * w)
+    out = {"case": "neo_hookean_compression", "resolution": int(cells), "shape_function": shape_function,
+           "strain_max": strain_max, "speed_fraction": speed_fraction, "t_ramp": t_ramp,
+           "strain": spec_strain, "plate_strain": plate_strain, "traction": traction,
+           "reached_strain": float(spec_strain[-1]) if failure is None else float("nan"),
+           "wall_seconds": sec, "steps": steps, "points": len(x), "failure": failure}
+    if failure is not None:
+        out.update(error=float("nan"), errors={}, signed={}, volume_strain_errors={},
+                   plate_lag_cells=float("nan"))
+        return out
+
+    def window_error(strain, e):
+        exact = nh.uniaxial_strain_traction(par, np.clip(strain, 0.0, 0.999))
+        width = 2.0 * speed_fraction * c0 / float(_tangent_wave_speed(par, e))
+        sel = (strain > e - width) & (strain <= e)
+        if sel.sum() < 3:  # fewer samples than a period: the last three before e
+            k = int(np.searchsorted(strain, e, side="right"))
+            sel = np.zeros(len(strain), bool)
+            sel[max(k - 3, 0):k] = True
+        num, ref = float(traction[sel].mean()), float(exact[sel].mean())
+        return (num - ref) / ref
+
+    signed = {e: window_error(spec_strain, e) for e in strains}
+    plate_signed = {e: window_error(plate_strain, e) for e in strains}
+    k = int(np.searchsorted(plate_strain, strains[-1]))
+    lag = (plate_strain[min(k, len(plate_strain) - 1)] - spec_strain[min(k, len(plate_strain) - 1)]) * cells
+    out.update(error=abs(plate_signed[strains[-1]]), errors={e: abs(v) for e, v in plate_signed.items()},
+               signed=plate_signed, volume_strain_errors={e: abs(v) for e, v in signed.items()},
+               plate_lag_cells=float(lag))
+    return out
+
+
+def neo_hookean_compression_study(resolutions=(8, 16, 32, 64), **kwargs):
+    """:func:`neo_hookean_compression` at several resolutions with the observed order.
+
+    Returns
+    -------
+    list of dict
+        Rows of :func:`neo_hookean_compression` plus ``order`` (of ``error`` in ``cells``).
+    """
+    return _observed_orders([neo_hookean_compression(n, **kwargs) for n in resolutions])
+
+
+# ---------------------------------------------------------------------------------------
+# (c) head-on collision of two elastic spheres through the grid
+# ---------------------------------------------------------------------------------------
+
+def _ball(center, radius, dx, per_axis):
+    lo = np.asarray(center, float) - radius
+    x, vol = lattice_points(lo, lo + 2.0 * radius, dx, per_axis)
+    keep = np.sum((x - center) ** 2, axis=1) <= radius * radius
+    return x[keep], vol[keep]
+
+
+def sphere_collision(cells, *, params=None, radius=0.5e-3, speed_fraction=0.02, velocity_ratio=0.5,
+                     gap_cells=3.0, contact_times=4.0, shape_function="quadratic", transfer="apic",
+                     per_axis=2, dt_safety=0.3, samples=200):
+    """Two Neo-Hookean spheres colliding head-on through the grid; momentum and energy balance.
+
+    Sphere A (centre left) moves at ``+v`` along x, sphere B at ``-velocity_ratio * v``,
+    ``v = speed_fraction * c0``; the surfaces start ``gap_cells`` cells apart. They touch
+    through the shared grid (single-velocity-field MPM: no-slip contact, no penalty). The
+    run lasts until the gap has closed plus ``contact_times`` Hertz contact durations
+    ``t_H = 2.87 (m*^2 / (R* E*^2 v_rel))^(1/5)`` (m* = m/2, R* = R/2, E* = E / (2 (1 - nu^2))),
+    long enough for the spheres to separate. All faces are free and far from the spheres.
+
+    Total momentum is conserved by the scheme (the transfers conserve it, the grid forces
+    sum to zero); the error reported is ``max_t |P(t) - P(0)| / sum m |v0|``. Energy
+    ``E = kinetic + internal`` (internal = accumulated stress work, the stored elastic
+    energy) is not conserved exactly: ``error = |E(end) - E(0)| / E(0)``.
+
+    Parameters
+    ----------
+    cells : int
+        Cells across a sphere diameter.
+    params : NeoHookeanParams, optional
+        Seed 002's constants by default.
+    radius : float
+        Sphere radius (m).
+    speed_fraction : float
+        ``v / c0`` for sphere A.
+    velocity_ratio : float
+        Speed of B over that of A (0.5: unequal, so the total momentum is not zero).
+    gap_cells : float
+        Initial surface gap in cells.
+    contact_times : float
+        Run time after the gap closes, in Hertz contact durations.
+    shape_function, transfer, per_axis, dt_safety
+        As in :class:`~solvers.mpm.run.MPMProblem`.
+    samples : int
+        Output times over the run at which momentum and energy are sampled.
+
+    Returns
+    -------
+    dict
+        ``case``, ``resolution`` (= cells), ``error`` (relative energy change),
+        ``energy_change`` (signed), ``momentum_error`` (relative, all samples),
+        ``separated`` (relative velocity of the centres reversed at the end),
+        ``restitution`` (separating / approaching centre speed), ``wall_seconds``,
+        ``steps``, ``points``, ``time``, ``energy``, ``momentum`` ((m, 3)) histories.
+
+    Examples
+    --------
+    >>> from solvers.mpm.verification import sphere_collision
+    >>> r = sphere_collision(6)
+    >>> r["momentum_error"] < 1e-12, r["separated"]
+    (True, True)
+    """
+    from solvers.materials import neo_hookean as nh
+
+    if not (isinstance(cells, int | np.integer) and cells >= 4):
+        raise ValueError(f"cells must be an int >= 4, got {cells!r}")
+    par = params or nh.NeoHookeanParams.seed002()
+    rho = float(par.density)
+    c0 = float(par.wave_speed())
+    dx = 2.0 * radius / cells
+    gap = gap_cells * dx
+    rho_ = rho
+    k, mu = par.bulk_modulus, par.shear_modulus
+    e_mod = 9.0 * k * mu / (3.0 * k + mu)
+    nu = (3.0 * k - 2.0 * mu) / (2.0 * (3.0 * k + mu))
+    m_sphere = 4.0 / 3.0 * math.pi * radius**3 * rho_
+    v = speed_fraction * c0
+    v_rel = (1.0 + velocity_ratio) * v
+    e_star = e_mod / (2.0 * (1.0 - nu * nu))
+    t_hertz = 2.87 * ((0.5 * m_sphere) ** 2 / (0.5 * radius * e_star**2 * v_rel)) ** 0.2
+    t_end = gap / v_rel + contact_times * t_hertz
+    side = 4.0 * dx + 0.1 * radius           # lateral margin
+    travel = 4.0 * dx + 2.0 * v * t_end      # along x: any rebound is slower than 2 v
+    ca = np.array([travel + radius, side + radius, side + radius])
+    cb = ca + np.array([2.0 * radius + gap, 0.0, 0.0])
+    xa, va = _ball(ca, radius, dx, per_axis)
+    xb, vb = _ball(cb, radius, dx, per_axis)
+    x = np.concatenate([xa, xb])
+    vol = np.concatenate([va, vb])
+    body = np.concatenate([np.zeros(len(xa), int), np.ones(len(xb), int)])
+    vel = np.zeros_like(x)
+    vel[body == 0, 0] = v
+    vel[body == 1, 0] = -velocity_ratio * v
+    mass = vol * rho
+    hi = cb + np.array([radius + travel, radius + side, radius + side])
+    times, energy, momentum = [], [], []
+    centres = []
+
+    prob = MPMProblem(
+        x=x, volume=vol, mass=mass, material=nh, material_params=par,
+        grid=grid_for_box((0.0, 0.0, 0.0), hi, dx, shape_function), end_time=t_end, velocity=vel,
+        shape_function=shape_function, transfer=transfer, points_per_cell=float(per_axis**3),
+        dt_safety=dt_safety, output_interval=t_end / samples,
+    )
+
+    def sample(t, st):
+        times.append(t)
+        momentum.append((st.mass[:, None] * st.v).sum(axis=0))
+        centres.append([np.average(st.v[body == b, 0], weights=st.mass[body == b]) for b in (0, 1)])
+
+    t0 = time.perf_counter()
+    res = run(prob, progress=sample)
+    sec = time.perf_counter() - t0
+    momentum = np.array(momentum)
+    energy = res.kinetic + res.internal
+    p_scale = float(np.sum(mass * np.abs(vel[:, 0])))
+    dev = np.abs(momentum - momentum[0]).max()
+    centres = np.array(centres)
+    approach = centres[0, 0] - centres[0, 1]
+    separate = centres[-1, 1] - centres[-1, 0]
+    de = (energy[-1] - energy[0]) / energy[0]
+    return {"case": "sphere_collision", "resolution": int(cells), "shape_function": shape_function,
+            "error": abs(float(de)), "energy_change": float(de), "momentum_error": float(dev / p_scale),
+            "separated": bool(separate > 0), "restitution": float(separate / approach),
+            "kinetic_ratio": float(res.kinetic[-1] / res.kinetic[0]), "t_hertz": t_hertz,
+            "wall_seconds": sec, "steps": res.steps, "points": len(x), "time": np.array(times),
+            "energy": energy, "momentum": momentum}
+
+
+def sphere_collision_study(resolutions=(6, 8, 12, 16), **kwargs):
+    """:func:`sphere_collision` at several resolutions with the observed order of the energy error.
+
+    Returns
+    -------
+    list of dict
+        Rows of :func:`sphere_collision` plus ``order``.
+    """
+    return _observed_orders([sphere_collision(n, **kwargs) for n in resolutions])
