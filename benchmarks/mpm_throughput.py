@@ -13,9 +13,7 @@ Usage: ``.venv/bin/python benchmarks/mpm_throughput.py [--steps 10] [--sizes 1e5
 
 import argparse
 import json
-import sys
 import time
-from pathlib import Path
 
 import numba
 import numpy as np
@@ -25,16 +23,9 @@ from solvers.mpm import MPMProblem, grid_for_box, lattice_points, run
 
 
 def _material():
-    try:
-        from solvers.materials import neo_hookean as mod
+    from solvers.materials import neo_hookean as mod
 
-        return "solvers.materials.neo_hookean", mod, mod.NeoHookeanParams.seed002()
-    except ImportError:
-        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "solvers" / "mpm"))
-        import _elastic_for_tests as stub
-
-        par = stub.NeoHookeanParams(density=1900.0, youngs=17.2e9, poisson=0.2)
-        return "test stand-in", stub.neo_hookean, par
+    return "solvers.materials.neo_hookean", mod, mod.NeoHookeanParams.seed002()
 
 
 def _problem(n_points, mod, par):
