@@ -63,6 +63,19 @@ def checked_real(name, value, *, low=None, high=None, low_open=True, high_open=T
     return v
 
 
+def shear_and_lame(young_modulus: float, poisson_ratio: float) -> tuple[float, float]:
+    """Isotropic elastic constants from E and nu: ``(mu, lambda)``, Pa.
+
+    mu = E / (2 (1 + nu)), lambda = E nu / ((1 + nu)(1 - 2 nu)).
+
+    >>> shear_and_lame(2.6, 0.3)
+    (1.0, 1.5)
+    """
+    nu = poisson_ratio
+    return (young_modulus / (2.0 * (1.0 + nu)),
+            young_modulus * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)))
+
+
 def checked_count(n):
     """Return ``int(n)`` after checking it is a non-negative integer (a point count).
 

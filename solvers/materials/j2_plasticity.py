@@ -66,7 +66,7 @@ from typing import ClassVar
 import numpy as np
 from numba import njit, prange
 
-from ._common import checked_count, checked_real, det3, inv3, sym_eig3
+from ._common import checked_count, checked_real, det3, inv3, shear_and_lame, sym_eig3
 
 __all__ = ["J2PlasticityParams", "stress_all"]
 
@@ -148,13 +148,12 @@ class J2PlasticityParams:
     @property
     def shear_modulus(self) -> float:
         """mu = E / (2 (1 + nu)), Pa."""
-        return self.young_modulus / (2.0 * (1.0 + self.poisson_ratio))
+        return shear_and_lame(self.young_modulus, self.poisson_ratio)[0]
 
     @property
     def lame_lambda(self) -> float:
         """lambda = E nu / ((1 + nu)(1 - 2 nu)), Pa."""
-        nu = self.poisson_ratio
-        return self.young_modulus * nu / ((1.0 + nu) * (1.0 - 2.0 * nu))
+        return shear_and_lame(self.young_modulus, self.poisson_ratio)[1]
 
     @property
     def tangent_modulus(self) -> float:

@@ -24,7 +24,7 @@ from typing import ClassVar
 import numpy as np
 from numba import njit, prange
 
-from ._common import checked_count, checked_real, det3
+from ._common import checked_count, checked_real, det3, shear_and_lame
 
 __all__ = ["LinearElasticParams", "stress_all"]
 
@@ -66,13 +66,12 @@ class LinearElasticParams:
     @property
     def shear_modulus(self) -> float:
         """Shear modulus mu = E / (2 (1 + nu)), Pa."""
-        return self.young_modulus / (2.0 * (1.0 + self.poisson_ratio))
+        return shear_and_lame(self.young_modulus, self.poisson_ratio)[0]
 
     @property
     def lame_lambda(self) -> float:
         """First Lamé constant lambda = E nu / ((1 + nu)(1 - 2 nu)), Pa."""
-        nu = self.poisson_ratio
-        return self.young_modulus * nu / ((1.0 + nu) * (1.0 - 2.0 * nu))
+        return shear_and_lame(self.young_modulus, self.poisson_ratio)[1]
 
     @property
     def bulk_modulus(self) -> float:
